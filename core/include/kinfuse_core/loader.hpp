@@ -1,0 +1,156 @@
+// The plugin loader: pluginlib-style discovery through manifests, loading on Boost.DLL.
+//
+// Discovery reads the manifests (`<library>.kinfuse.yaml`) found on the search paths and loads
+// no library. A library is loaded the first time one of its classes is asked for; its registry
+// (`kinfuse_plugin_library_v1`) is checked against this host's SDK version and ABI tag before any
+// factory runs. Objects are handed out as shared pointers that keep their library loaded; a
+// library is opened with RTLD_NODELETE, so it is never unmapped, not even at process exit. There
+// is no global loader object: whoever builds a PluginLoader owns it.
+#pragma once
+
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <type_traits>
+#include <vector>
+
+#include "kinfuse/errors.hpp"
+#include "kinfuse/filter.hpp"
+#include "kinfuse/params.hpp"
+#include "kinfuse/plugin.hpp"
+#include "kinfuse/segment_model.hpp"
+#include "kinfuse/sensor_driver.hpp"
+#include "kinfuse/switching_policy.hpp"
+
+namespace kinfuse::core {
+
+/// Base of every loader failure.
+class LoaderError : public Error {
+ public:
+  using Error::Error;
+};
+/// A manifest names a library file that does not exist, or the library fails to load (dlopen).
+class LibraryLoadError : public LoaderError {
+ public:
+  using LoaderError::LoaderError;
+};
+/// The library has no `kinfuse_plugin_library_v1` symbol.
+class MissingSymbolError : public LoaderError {
+ public:
+  using LoaderError::LoaderError;
+};
+/// A manifest does not parse or lacks a required field (message: file, line, field).
+class ManifestError : public LoaderError {
+ public:
+  using LoaderError::LoaderError;
+};
+/// A plugin name that no manifest lists, or that the manifest lists but the library lacks.
+class PluginNotFoundError : public LoaderError {
+ public:
+  using LoaderError::LoaderError;
+};
+/// Two manifests (or two classes) declare the same plugin name.
+class DuplicatePluginError : public LoaderError {
+ public:
+  using LoaderError::LoaderError;
+};
+/// The plugin exists but is of another kind than the caller needs (or than its manifest says).
+class WrongKindError : public LoaderError {
+ public:
+  using LoaderError::LoaderError;
+};
+/// The library was built against an incompatible SDK version; the message names both versions.
+class VersionMismatchError : public LoaderError {
+ public:
+  using LoaderError::LoaderError;
+};
+/// The library was built for another ABI (standard library, Eigen version).
+class AbiMismatchError : public LoaderError {
+ public:
+  using LoaderError::LoaderError;
+};
+/// A plugin's factory threw; the message has the plugin's name and the original message.
+class FactoryError : public LoaderError {
+ public:
+  using LoaderError::LoaderError;
+};
+
+/// What a manifest says about one plugin class (no library loaded).
+struct PluginDescription {
+  std::string name;              ///< unique plugin name
+  PluginKind kind;               ///< interface it implements
+  std::string version;           ///< the plugin's own version
+  std::string description;       ///< one line
+  std::string sdk_version;       ///< SDK version the library was built against (manifest)
+  std::filesystem::path library;   ///< absolute path of the shared library
+  std::filesystem::path manifest;  ///< absolute path of the manifest that declared it
+};
+
+/// The interface type of each plugin kind.
+template <class T>
+constexpr PluginKind kind_of() {
+  if constexpr (std::is_same_v<T, Filter>) return PluginKind::kFilter;
+  else if constexpr (std::is_same_v<T, SegmentModel>) return PluginKind::kSegmentModel;
+  else if constexpr (std::is_same_v<T, SensorDriver>) return PluginKind::kSensorDriver;
+  else {
+    static_assert(std::is_same_v<T, SwitchingPolicy>, "not a plugin interface");
+    return PluginKind::kSwitchingPolicy;
+  }
+}
+
+/// Discovers plugins on search paths and creates plugin objects by name.
+class PluginLoader {
+ public:
+  /// Discovers the manifests in `search_paths` (directories, searched in order; missing ones are
+  /// skipped). Throws ManifestError for a manifest that does not parse and DuplicatePluginError
+  /// when two manifests declare one name.
+  explicit PluginLoader(std::vector<std::filesystem::path> search_paths);
+  ~PluginLoader();
+  PluginLoader(PluginLoader&&) noexcept;
+  PluginLoader& operator=(PluginLoader&&) noexcept;
+
+  /// The standard search path, in order: $KINFUSE_PLUGIN_PATH (colon separated), then the
+  /// directories given by the configuration, then <prefix>/lib/kinfuse/plugins where <prefix> is
+  /// the parent of the running executable's directory (this covers both the install prefix and
+  /// the build tree, which mirrors it).
+  static std::vector<std::filesystem::path> default_search_paths(
+      const std::vector<std::filesystem::path>& from_config = {});
+
+  /// The search paths in use.
+  const std::vector<std::filesystem::path>& search_paths() const;
+  /// Every discovered plugin, sorted by kind then name.
+  const std::vector<PluginDescription>& plugins() const;
+  /// The description of `name`; throws PluginNotFoundError listing the known names.
+  const PluginDescription& find(std::string_view name) const;
+
+  /// Loads a library file directly (not through a manifest) and registers its classes, e.g. for
+  /// `kinfuse conformance path/to/libfoo.so`. Returns their descriptions.
+  std::vector<PluginDescription> add_library(const std::filesystem::path& library);
+
+  /// The parameter declaration of `name` (loads its library).
+  std::vector<ParamSpec> parameters(std::string_view name);
+
+  /// Creates plugin `name` of kind `kind` from validated params; the pointer keeps the library
+  /// loaded. Throws WrongKindError, FactoryError and the loading errors above.
+  std::shared_ptr<Plugin> create_any(std::string_view name, PluginKind kind,
+                                     const Params& params);
+
+  /// Typed creation from validated params.
+  template <class T>
+  std::shared_ptr<T> create(std::string_view name, const Params& params) {
+    return std::static_pointer_cast<T>(create_any(name, kind_of<T>(), params));
+  }
+  /// Typed creation from raw configuration values: validates them against the plugin's
+  /// declaration first (ParameterError names `owner` and the key).
+  template <class T>
+  std::shared_ptr<T> create(std::string_view name, const RawParams& raw, std::string_view owner) {
+    return create<T>(name, validate(owner, parameters(name), raw));
+  }
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace kinfuse::core

@@ -1,0 +1,59 @@
+# kinfuse_add_plugin(<target>
+#                    SOURCES <file>...
+#                    [LINK_LIBRARIES <lib>...]
+#                    [OUTPUT_DIRECTORY <dir>]
+#                    [NO_MANIFEST])
+#
+# Builds a kinfuse plugin library: a shared module compiled with hidden visibility (only the
+# registry symbol `kinfuse_plugin_library_v1` is exported), linked against the SDK, with the SDK
+# version stamped in through the SDK headers. After each link a manifest `<file>.kinfuse.yaml`
+# is written next to the library by `kinfuse-manifest`, which reads the library's own registry,
+# so the manifest and the factories cannot disagree. The host discovers plugins by reading
+# manifests only; it loads a library when one of its classes is first used.
+#
+# Works in the kinfuse source tree and, after find_package(kinfuse), in an outside project.
+function(kinfuse_add_plugin target)
+  cmake_parse_arguments(ARG "NO_MANIFEST" "OUTPUT_DIRECTORY" "SOURCES;LINK_LIBRARIES" ${ARGN})
+  if(NOT ARG_SOURCES)
+    message(FATAL_ERROR "kinfuse_add_plugin(${target}): SOURCES is required")
+  endif()
+  add_library(${target} MODULE ${ARG_SOURCES})
+  if(TARGET kinfuse_sdk)
+    target_link_libraries(${target} PRIVATE kinfuse_sdk ${ARG_LINK_LIBRARIES})
+  else()
+    target_link_libraries(${target} PRIVATE kinfuse::sdk ${ARG_LINK_LIBRARIES})
+  endif()
+  set(out_dir ${ARG_OUTPUT_DIRECTORY})
+  if(NOT out_dir)
+    if(DEFINED KINFUSE_PLUGIN_OUTPUT_DIR)
+      set(out_dir ${KINFUSE_PLUGIN_OUTPUT_DIR})
+    else()
+      set(out_dir ${CMAKE_CURRENT_BINARY_DIR})
+    endif()
+  endif()
+  set_target_properties(${target} PROPERTIES
+    PREFIX "lib"
+    CXX_VISIBILITY_PRESET hidden
+    VISIBILITY_INLINES_HIDDEN ON
+    LIBRARY_OUTPUT_DIRECTORY ${out_dir})
+  if(COMMAND kinfuse_warnings)
+    kinfuse_warnings(${target})
+  endif()
+  # Refuse undefined symbols at link time rather than at load time.
+  target_link_options(${target} PRIVATE -Wl,--no-undefined)
+  if(NOT ARG_NO_MANIFEST)
+    if(TARGET kinfuse-manifest)
+      set(tool $<TARGET_FILE:kinfuse-manifest>)
+      add_dependencies(${target} kinfuse-manifest)
+    elseif(TARGET kinfuse::manifest)
+      set(tool $<TARGET_FILE:kinfuse::manifest>)
+    else()
+      message(FATAL_ERROR "kinfuse_add_plugin(${target}): the kinfuse-manifest tool is not "
+                          "available (find_package(kinfuse) first)")
+    endif()
+    add_custom_command(TARGET ${target} POST_BUILD
+      COMMAND ${tool} $<TARGET_FILE:${target}> $<TARGET_FILE:${target}>.kinfuse.yaml
+      COMMENT "Writing manifest of plugin library ${target}"
+      VERBATIM)
+  endif()
+endfunction()

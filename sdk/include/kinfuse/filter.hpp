@@ -1,0 +1,100 @@
+// The Filter plugin kind: one segment's orientation estimator (paper section 2.3).
+//
+// Lifecycle and threading: the engine creates one Filter per segment, calls initialise() once with
+// the still period at the start of the recording (eqs 12-13), then step() once per sample, in
+// chain order, always from the same thread. step() runs on the hot path: it must not allocate,
+// do I/O or throw for bad measurement values (NaN or infinite inputs are rejected inside the step
+// and reported in the diagnostics; they never reach the state). estimate() and covariance() may be
+// called between steps. A filter never sees the Earth-frame data of other segments except the
+// incoming joint acceleration a1 it is handed.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+
+#include "kinfuse/plugin.hpp"
+#include "kinfuse/types.hpp"
+
+namespace kinfuse {
+
+/// The still period at the start of a recording, averaged, in the segment frame.
+struct StillPeriod {
+  Vec3 acc{kMissing, kMissing, kMissing};  ///< mean specific force S_a(0), m/s^2 (points up)
+  Vec3 mag{kMissing, kMissing, kMissing};  ///< mean field S_B(0); NaN if there is no magnetometer
+  Vec3 gyr{0.0, 0.0, 0.0};                 ///< mean angular rate, rad/s (the gyro bias at rest)
+  double duration = 0.0;                   ///< length of the still period, s
+  /// If set, the initial orientation E_q(0) to use instead of eq 13 (for instance one common
+  /// heading for the whole chain); the Earth field is then B_E = q(0) S_B(0) q(0)* (eq 12).
+  std::optional<Quat> q0;
+};
+
+/// One step's input, everything in the segment frame S except a1 (Earth frame E).
+struct FilterInput {
+  double dt = 0.01;                        ///< time since the previous step, s (> 0)
+  Vec3 gyr{kMissing, kMissing, kMissing};  ///< S_omega (eq 3), rad/s; NaN = missing
+  Vec3 acc{kMissing, kMissing, kMissing};  ///< S_a, specific force (eq 4), m/s^2; NaN = missing
+  Vec3 mag{kMissing, kMissing, kMissing};  ///< S_B (eq 5); NaN = missing
+  Vec3 a1_earth{0.0, 0.0, 0.0};  ///< E_a1: acceleration of the entry point (previous joint
+                                 ///< centre, or the root's contact point: zero, eq 27), m/s^2
+  bool a1_known = true;          ///< false for a free base (no contact point): the filter then
+                                 ///< treats a1 as unknown (see each plugin's documentation)
+  Vec3 r1{0.0, 0.0, 0.0};        ///< S_r1: entry point to IMU, m (eq 2; eq 28 for a foot root)
+};
+
+/// Bits of FilterDiagnostics::flags.
+enum FilterFlag : std::uint32_t {
+  kGyrMissing = 1u << 0,   ///< the gyroscope sample was NaN/infinite: prediction only
+  kAccMissing = 1u << 1,   ///< the accelerometer sample was NaN/infinite: not used
+  kMagMissing = 1u << 2,   ///< the magnetometer sample was NaN/infinite (or absent): not used
+  kAccRejected = 1u << 3,  ///< the accelerometer innovation failed the plugin's gate
+  kMagRejected = 1u << 4,  ///< the magnetometer innovation failed the plugin's gate
+  kBadTimeStep = 1u << 5,  ///< dt was not positive and finite: the step did nothing
+};
+
+/// What a filter says about its last step.
+struct FilterDiagnostics {
+  double innovation_norm = 0.0;   ///< |z - h(x-)| of the measurements used in the last update
+  double covariance_trace = 0.0;  ///< trace of the state covariance P after the update
+  std::uint32_t flags = 0;        ///< FilterFlag bits
+};
+
+/// A segment's posterior after one step.
+struct SegmentEstimate {
+  Quat q = Quat::Identity();          ///< E_q: segment frame to Earth frame
+  Vec3 omega = Vec3::Zero();          ///< S_omega, rad/s
+  Vec3 omega_dot = Vec3::Zero();      ///< S_omega_dot, rad/s^2
+  Vec3 specific_force = Vec3::Zero(); ///< S_a handed on in eq 8 (the accelerometer sample, or the
+                                      ///< modelled one where the sample was missing), m/s^2
+  FilterDiagnostics diagnostics;      ///< see FilterDiagnostics
+};
+
+/// One segment's orientation estimator.
+class KINFUSE_SDK_EXPORT Filter : public Plugin {
+ public:
+  ~Filter() override;
+  PluginKind kind() const final { return PluginKind::kFilter; }
+
+  /// Start-up (eqs 12-13): sets E_q(0) from the still period (or uses still.q0) and fixes the
+  /// Earth field B_E. Called once before the first step; calling it again restarts the filter.
+  /// Throws DataError if the still period is unusable (no finite accelerometer mean).
+  virtual void initialise(const StillPeriod& still) = 0;
+
+  /// One sample: predicts over in.dt and updates with the measurements present. No allocation,
+  /// no I/O. Throws UsageError only if called before initialise().
+  virtual const SegmentEstimate& step(const FilterInput& in) = 0;
+
+  /// The latest posterior (the start-up state right after initialise()).
+  virtual const SegmentEstimate& estimate() const = 0;
+
+  /// The state covariance P (square, plugin-specific state order documented by the plugin);
+  /// a view of the filter's own storage, valid until the next step.
+  virtual Eigen::Map<const Eigen::MatrixXd> covariance() const = 0;
+
+  /// The Earth-frame field B_E fixed at start-up (eq 12); NaN if the filter uses none.
+  virtual Vec3 earth_field() const = 0;
+
+  /// True when the filter reads the magnetometer at all.
+  virtual bool uses_magnetometer() const = 0;
+};
+
+}  // namespace kinfuse

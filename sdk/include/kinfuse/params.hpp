@@ -1,0 +1,148 @@
+// Plugin parameters: declaration, raw configuration values, validation.
+//
+// Every plugin declares its parameters once, as a list of ParamSpec (name, type, default, unit,
+// allowed range, one-line description). The same declaration drives validation of the
+// configuration, `kinfuse plugins show NAME` and the docs. The host turns its configuration
+// (YAML, command-line overrides) into RawValue trees and calls validate(); the plugin only ever
+// sees a validated, fully defaulted Params.
+#pragma once
+
+#include <cstdint>
+#include <limits>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <variant>
+#include <vector>
+
+#include "kinfuse/errors.hpp"
+#include "kinfuse/export.hpp"
+#include "kinfuse/types.hpp"
+
+namespace kinfuse {
+
+/// The type of a declared parameter.
+enum class ParamType {
+  kBool,     ///< true / false
+  kInt,      ///< 64-bit integer
+  kDouble,   ///< real number
+  kString,   ///< text; optionally one of ParamSpec::choices
+  kVec3,     ///< three numbers [x, y, z]
+  kQuat,     ///< four numbers [w, x, y, z], normalised on validation
+  kVec3Map,  ///< named 3-vectors {name: [x, y, z], ...} in declaration order (e.g. joint centres)
+};
+
+/// Human-readable name of a parameter type ("double", "vec3", ...).
+KINFUSE_SDK_EXPORT const char* to_string(ParamType type);
+
+/// Named 3-vectors, in the order the configuration lists them.
+using Vec3Map = std::vector<std::pair<std::string, Vec3>>;
+
+/// A typed parameter value.
+using ParamValue = std::variant<bool, std::int64_t, double, std::string, Vec3, Quat, Vec3Map>;
+
+/// Declaration of one parameter.
+struct KINFUSE_SDK_EXPORT ParamSpec {
+  std::string name;                    ///< key in the configuration, snake_case
+  ParamType type = ParamType::kDouble; ///< expected type
+  std::optional<ParamValue> default_value;  ///< none = the key is required
+  std::string unit;                    ///< SI unit of the value ("rad/s", "m", "" if none)
+  double min = -std::numeric_limits<double>::infinity();  ///< inclusive lower bound (numbers)
+  double max = std::numeric_limits<double>::infinity();   ///< inclusive upper bound (numbers)
+  std::vector<std::string> choices;    ///< allowed values of a string parameter (empty = any)
+  std::string description;             ///< one line, in the paper's terms
+
+  /// True when the configuration must give this key (no default).
+  bool required() const { return !default_value.has_value(); }
+};
+
+/// Convenience constructors for declarations, so a plugin's parameter list reads as a table.
+KINFUSE_SDK_EXPORT ParamSpec param_double(std::string name, double def, std::string unit,
+                                          double min, double max, std::string description);
+KINFUSE_SDK_EXPORT ParamSpec param_int(std::string name, std::int64_t def, double min,
+                                       double max, std::string description);
+KINFUSE_SDK_EXPORT ParamSpec param_bool(std::string name, bool def, std::string description);
+KINFUSE_SDK_EXPORT ParamSpec param_string(std::string name, std::string def,
+                                          std::vector<std::string> choices,
+                                          std::string description);
+KINFUSE_SDK_EXPORT ParamSpec param_vec3(std::string name, Vec3 def, std::string unit,
+                                        std::string description);
+KINFUSE_SDK_EXPORT ParamSpec param_quat(std::string name, Quat def, std::string description);
+KINFUSE_SDK_EXPORT ParamSpec param_vec3_map(std::string name, std::optional<Vec3Map> def,
+                                            std::string unit, std::string description);
+/// A required parameter of the given type (no default).
+KINFUSE_SDK_EXPORT ParamSpec param_required(std::string name, ParamType type, std::string unit,
+                                            std::string description);
+
+/// An untyped configuration value as the host read it: a scalar (text), a list or a map,
+/// with where it came from ("configs/lower_body.yaml:42:7" or "--set r_foot.filter.q=...").
+struct KINFUSE_SDK_EXPORT RawValue {
+  enum class Kind { kScalar, kList, kMap };
+  Kind kind = Kind::kScalar;
+  std::string scalar;                                  ///< text of a scalar
+  std::vector<RawValue> items;                         ///< elements of a list
+  std::vector<std::pair<std::string, RawValue>> entries;  ///< entries of a map, in order
+  std::string where;                                   ///< origin, for error messages
+
+  /// A scalar value with its origin.
+  static RawValue make_scalar(std::string text, std::string where = {});
+};
+
+/// Raw key/value pairs for one plugin instance, in configuration order.
+using RawParams = std::vector<std::pair<std::string, RawValue>>;
+
+/// Validated, typed, fully defaulted parameter values of one plugin instance.
+class KINFUSE_SDK_EXPORT Params {
+ public:
+  Params() = default;
+  /// Builds from already typed values (used by validate() and by tests).
+  explicit Params(std::vector<std::pair<std::string, ParamValue>> values);
+
+  /// True when `key` has a value.
+  bool has(std::string_view key) const;
+  /// The value of `key` as T; throws ParameterError when absent or of another type.
+  template <class T>
+  const T& get(std::string_view key) const {
+    const ParamValue& v = value(key);
+    if (const T* p = std::get_if<T>(&v)) return *p;
+    throw_type_mismatch(key);
+  }
+  /// Shorthands for the common types.
+  double get_double(std::string_view key) const { return get<double>(key); }
+  std::int64_t get_int(std::string_view key) const { return get<std::int64_t>(key); }
+  bool get_bool(std::string_view key) const { return get<bool>(key); }
+  const std::string& get_string(std::string_view key) const { return get<std::string>(key); }
+  const Vec3& get_vec3(std::string_view key) const { return get<Vec3>(key); }
+  const Quat& get_quat(std::string_view key) const { return get<Quat>(key); }
+  const Vec3Map& get_vec3_map(std::string_view key) const { return get<Vec3Map>(key); }
+
+  /// The untyped value of `key`; throws ParameterError when absent.
+  const ParamValue& value(std::string_view key) const;
+  /// All values, in declaration order.
+  const std::vector<std::pair<std::string, ParamValue>>& values() const { return values_; }
+  /// Replaces or adds one value (no validation: use validate() for configuration input).
+  void set(std::string key, ParamValue value);
+
+ private:
+  [[noreturn]] void throw_type_mismatch(std::string_view key) const;
+  std::vector<std::pair<std::string, ParamValue>> values_;
+};
+
+/// Checks `raw` against `specs` and returns typed values with defaults filled in.
+/// Throws ParameterError naming the key, its origin and the expected form for: an unknown key,
+/// a missing required key, a value of the wrong type, a number out of range, a string not among
+/// the choices. `owner` names the plugin instance in messages ("filter model_ekf of r_shank").
+KINFUSE_SDK_EXPORT Params validate(std::string_view owner, const std::vector<ParamSpec>& specs,
+                                   const RawParams& raw);
+
+/// The defaults of `specs` as Params; throws ParameterError if a key is required.
+KINFUSE_SDK_EXPORT Params defaults(std::string_view owner, const std::vector<ParamSpec>& specs);
+
+/// Writes a value in configuration syntax (scalar first for quaternions): "0.3", "[0, 1, 0]".
+KINFUSE_SDK_EXPORT std::string format_value(const ParamValue& value);
+
+/// Converts a typed value back to a raw one (for round trips and `plugins show`).
+KINFUSE_SDK_EXPORT RawValue to_raw(const ParamValue& value);
+
+}  // namespace kinfuse

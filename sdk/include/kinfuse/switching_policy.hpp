@@ -1,0 +1,43 @@
+// The SwitchingPolicy plugin kind: which segment is the root of the chain at each time step
+// (paper section 2.4: the foot in stance, switched at the rear leg's toe-off).
+//
+// Lifecycle: the engine calls configure() once with the segments that may act as root, then
+// update() once per time step, before any filter steps, from one thread. update() must not
+// allocate. The policy must always name a valid root (the chain needs one), and say when its
+// choice rests on no loaded foot at all.
+#pragma once
+
+#include <span>
+#include <string>
+#include <vector>
+
+#include "kinfuse/plugin.hpp"
+
+namespace kinfuse {
+
+/// A policy's decision for one time step.
+struct RootDecision {
+  int root = 0;           ///< index into the candidates given to configure()
+  bool no_load = false;   ///< true when no candidate with a load sensor is loaded (flight phase,
+                          ///< sensor dropout): the root then is a guess, flagged in the output
+  bool switched = false;  ///< true on the step where the root changed
+};
+
+/// Chooses the root segment from the foot loading.
+class KINFUSE_SDK_EXPORT SwitchingPolicy : public Plugin {
+ public:
+  ~SwitchingPolicy() override;
+  PluginKind kind() const final { return PluginKind::kSwitchingPolicy; }
+
+  /// Called once: the names of the segments that may act as root, in configuration order, and
+  /// the body weight in N (NaN if unknown; the policy then estimates it, e.g. from the largest
+  /// total load seen). Throws ParameterError if its parameters do not fit the candidates (e.g.
+  /// a fixed root that is not among them).
+  virtual void configure(const std::vector<std::string>& candidates, double body_weight_n) = 0;
+
+  /// One time step: loads[i] is the vertical force on candidate i in N (NaN if it has no load
+  /// sensor or the sample is missing). Returns the root for this step. No allocation.
+  virtual RootDecision update(double t, std::span<const double> loads) = 0;
+};
+
+}  // namespace kinfuse

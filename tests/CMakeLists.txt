@@ -1,0 +1,7 @@
+# Test areas, one folder each (loader, filters, chain, simulator, compare, conformance).
+file(GLOB kinds LIST_DIRECTORIES true CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*)
+foreach(dir IN LISTS kinds)
+  if(IS_DIRECTORY ${dir} AND EXISTS ${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()
