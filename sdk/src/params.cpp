@@ -381,11 +381,24 @@ Params defaults(std::string_view owner, const std::vector<ParamSpec>& specs) {
 }
 
 namespace {
+// The shortest text that reads back as exactly `d` (so to_raw/validate round trips are exact).
 std::string number(double d) {
-  std::ostringstream os;
-  os.precision(12);
-  os << d;
-  return os.str();
+  char buf[64];
+  const auto [end, ec] = std::to_chars(buf, buf + sizeof buf, d);
+  if (ec != std::errc()) return "nan";
+  return std::string(buf, end);
+}
+// "[a, b, c]". Appends in place: `"[" + std::string&&` trips a false -Wrestrict in g++ 12 -O3.
+std::string bracketed(std::initializer_list<double> xs) {
+  std::string s = "[";
+  bool first = true;
+  for (double x : xs) {
+    if (!first) s += ", ";
+    s += number(x);
+    first = false;
+  }
+  s += "]";
+  return s;
 }
 }  // namespace
 
@@ -398,12 +411,9 @@ std::string format_value(const ParamValue& value) {
       return number(d);
     }
     std::string operator()(const std::string& s) const { return s; }
-    std::string operator()(const Vec3& v) const {
-      return "[" + number(v.x()) + ", " + number(v.y()) + ", " + number(v.z()) + "]";
-    }
+    std::string operator()(const Vec3& v) const { return bracketed({v.x(), v.y(), v.z()}); }
     std::string operator()(const Quat& q) const {
-      return "[" + number(q.w()) + ", " + number(q.x()) + ", " + number(q.y()) + ", " +
-             number(q.z()) + "]";
+      return bracketed({q.w(), q.x(), q.y(), q.z()});
     }
     std::string operator()(const Vec3Map& m) const {
       std::string s = "{";

@@ -1,13 +1,180 @@
-// PLACEHOLDER: replaced by the issue that delivers 'kinfuse plugins'.
+// kinfuse plugins [show NAME] [--plugin-path DIR]...: the plugins discovered through their
+// manifests (no library is loaded for the list; `show` loads the one library it describes).
+#include <boost/program_options.hpp>
+#include <cmath>
+#include <filesystem>
 #include <iostream>
+#include <string>
+#include <system_error>
+#include <vector>
 
 #include "commands.hpp"
+#include "kinfuse_core/loader.hpp"
 
 namespace kinfuse::cli {
+namespace {
 
-int cmd_plugins(int, char**) {
-  std::cerr << "kinfuse plugins: not built yet\n";
-  return 2;
+namespace po = boost::program_options;
+namespace fs = std::filesystem;
+
+/// A plain-text table: columns padded to their widest cell, the last column unpadded.
+class Table {
+ public:
+  explicit Table(std::vector<std::string> header) { rows_.push_back(std::move(header)); }
+  void add(std::vector<std::string> row) { rows_.push_back(std::move(row)); }
+  void print(std::ostream& os) const {
+    std::vector<std::size_t> width(rows_.front().size(), 0);
+    for (const auto& row : rows_) {
+      for (std::size_t c = 0; c < row.size(); ++c) width[c] = std::max(width[c], row[c].size());
+    }
+    for (const auto& row : rows_) {
+      std::string line;
+      for (std::size_t c = 0; c < row.size(); ++c) {
+        line += row[c];
+        if (c + 1 < row.size()) line += std::string(width[c] - row[c].size() + 2, ' ');
+      }
+      while (!line.empty() && line.back() == ' ') line.pop_back();
+      os << line << "\n";
+    }
+  }
+
+ private:
+  std::vector<std::vector<std::string>> rows_;
+};
+
+void print_help(std::ostream& os, const po::options_description& opts) {
+  os << "usage: kinfuse plugins [--plugin-path DIR]...\n"
+        "       kinfuse plugins show NAME [--plugin-path DIR]...\n\n"
+        "Lists every plugin found through its manifest (<library>.kinfuse.yaml) on the search\n"
+        "path: $KINFUSE_PLUGIN_PATH (colon separated), then each --plugin-path, then\n"
+        "<prefix>/lib/kinfuse/plugins beside this executable. 'show NAME' loads the plugin's\n"
+        "library and prints its parameters.\n\n"
+     << opts
+     << "\nExit codes: 0 success, 1 a plugin or manifest failed (or NAME is unknown), "
+        "2 bad usage.\n";
+}
+
+std::string range_text(const ParamSpec& spec) {
+  if (spec.type == ParamType::kString) {
+    std::string s;
+    for (const auto& c : spec.choices) s += (s.empty() ? "" : " | ") + c;
+    return s.empty() ? "-" : s;
+  }
+  if (spec.type != ParamType::kInt && spec.type != ParamType::kDouble) return "-";
+  const bool lo = std::isfinite(spec.min);
+  const bool hi = std::isfinite(spec.max);
+  if (!lo && !hi) return "-";
+  auto num = [&spec](double d) {
+    return spec.type == ParamType::kInt ? std::to_string(static_cast<std::int64_t>(d))
+                                        : format_value(ParamValue(d));
+  };
+  // Appended piece by piece: `"[" + std::string&&` trips a false -Wrestrict in g++ 12 -O3.
+  std::string s;
+  if (lo && hi) {
+    s += "[";
+    s += num(spec.min);
+    s += ", ";
+    s += num(spec.max);
+    s += "]";
+  } else {
+    s += lo ? ">= " : "<= ";
+    s += num(lo ? spec.min : spec.max);
+  }
+  return s;
+}
+
+std::string or_dash(const std::string& text) {
+  return text.empty() ? "-" : text;
+}
+
+int list_plugins(const core::PluginLoader& loader) {
+  if (loader.plugins().empty()) {
+    std::cout << "no plugins found; searched:\n";
+    for (const auto& p : loader.search_paths()) std::cout << "  " << p.string() << "\n";
+    return 0;
+  }
+  Table table({"NAME", "KIND", "VERSION", "LIBRARY", "DESCRIPTION"});
+  for (const auto& d : loader.plugins()) {
+    table.add({d.name, to_string(d.kind), d.version, d.library.filename().string(),
+               or_dash(d.description)});
+  }
+  table.print(std::cout);
+  return 0;
+}
+
+int show_plugin(core::PluginLoader& loader, const std::string& name) {
+  const core::PluginDescription& d = loader.find(name);
+  const std::vector<ParamSpec> specs = loader.parameters(name);
+  std::cout << d.name << " (" << to_string(d.kind) << " " << d.version
+            << "): " << or_dash(d.description) << "\n"
+            << "  library:  " << d.library.string() << "\n"
+            << "  manifest: " << (d.manifest.empty() ? "-" : d.manifest.string()) << "\n"
+            << "  built against SDK " << d.sdk_version << "\n\n";
+  if (specs.empty()) {
+    std::cout << "no parameters\n";
+    return 0;
+  }
+  Table table({"PARAMETER", "TYPE", "DEFAULT", "UNIT", "RANGE/CHOICES", "DESCRIPTION"});
+  for (const auto& s : specs) {
+    table.add({s.name, to_string(s.type),
+               s.default_value ? or_dash(format_value(*s.default_value)) : "(required)",
+               or_dash(s.unit), range_text(s), or_dash(s.description)});
+  }
+  table.print(std::cout);
+  return 0;
+}
+
+}  // namespace
+
+int cmd_plugins(int argc, char** argv) {
+  po::options_description opts("options");
+  std::vector<std::string> plugin_paths;
+  opts.add_options()("help,h", "print this help")(
+      "plugin-path", po::value<std::vector<std::string>>(&plugin_paths),
+      "extra plugin directory (repeatable; searched after $KINFUSE_PLUGIN_PATH)");
+  po::options_description hidden;
+  std::vector<std::string> words;
+  hidden.add_options()("words", po::value<std::vector<std::string>>(&words));
+  po::options_description all;
+  all.add(opts).add(hidden);
+  po::positional_options_description positional;
+  positional.add("words", -1);
+
+  po::variables_map vm;
+  try {
+    po::store(po::command_line_parser(argc, argv).options(all).positional(positional).run(), vm);
+    po::notify(vm);
+  } catch (const po::error& e) {
+    std::cerr << "kinfuse plugins: " << e.what() << "\n\n";
+    print_help(std::cerr, opts);
+    return 2;
+  }
+  if (vm.count("help") != 0) {
+    print_help(std::cout, opts);
+    return 0;
+  }
+  const bool show = !words.empty() && words.front() == "show";
+  if ((!words.empty() && !show) || (show && words.size() != 2)) {
+    std::cerr << "kinfuse plugins: expected no argument or 'show NAME'\n\n";
+    print_help(std::cerr, opts);
+    return 2;
+  }
+
+  std::vector<fs::path> extra(plugin_paths.begin(), plugin_paths.end());
+  for (const auto& dir : extra) {
+    std::error_code ec;
+    if (!fs::is_directory(dir, ec)) {
+      std::cerr << "kinfuse plugins: warning: --plugin-path " << dir.string()
+                << " is not a directory (skipped)\n";
+    }
+  }
+  try {
+    core::PluginLoader loader(core::PluginLoader::default_search_paths(extra));
+    return show ? show_plugin(loader, words[1]) : list_plugins(loader);
+  } catch (const Error& e) {
+    std::cerr << "kinfuse plugins: error: " << e.what() << "\n";
+    return 1;
+  }
 }
 
 }  // namespace kinfuse::cli

@@ -78,28 +78,72 @@ class FactoryError : public LoaderError {
 
 /// What a manifest says about one plugin class (no library loaded).
 struct PluginDescription {
-  std::string name;              ///< unique plugin name
-  PluginKind kind;               ///< interface it implements
-  std::string version;           ///< the plugin's own version
-  std::string description;       ///< one line
-  std::string sdk_version;       ///< SDK version the library was built against (manifest)
+  std::string name;                ///< unique plugin name
+  PluginKind kind;                 ///< interface it implements
+  std::string version;             ///< the plugin's own version
+  std::string description;         ///< one line
+  std::string sdk_version;         ///< SDK version the library was built against (manifest)
   std::filesystem::path library;   ///< absolute path of the shared library
   std::filesystem::path manifest;  ///< absolute path of the manifest that declared it
 };
 
+/// File-name suffix of a manifest: the manifest of `libfoo.so` is `libfoo.so.kinfuse.yaml`.
+inline constexpr const char* kManifestSuffix = ".kinfuse.yaml";
+/// The manifest format version this host reads and writes (`kinfuse_manifest: 1`).
+inline constexpr int kManifestFormat = 1;
+
+/// The content of one manifest file, or of a library's registry (see manifest_from_library).
+/// The manifest format (YAML):
+///   kinfuse_manifest: 1
+///   library: libkinfuse_filters.so          # relative to the manifest's folder (or absolute)
+///   sdk_version: 0.1.0                      # SDK the library was compiled against
+///   abi: libstdc++-cxx11abi1/eigen-3.4      # its kAbiTag
+///   plugins:
+///     - {name: model_ekf, kind: filter, version: 1.0.0, description: "..."}
+struct Manifest {
+  std::filesystem::path path;     ///< the manifest file (empty for one read from a library)
+  std::filesystem::path library;  ///< absolute, normalised path of the library it describes
+  std::string sdk_version;        ///< "major.minor.patch" the library was built against
+  std::string abi;                ///< ABI tag the library was built for
+  std::vector<PluginDescription> plugins;  ///< one per class, in the order listed
+};
+
+/// Reads a manifest without loading its library. Throws ManifestError naming the file, line and
+/// column for YAML that does not parse, and the file and field for a missing or bad field;
+/// DuplicatePluginError when it lists one name twice. `kinfuse_manifest` must be 1; unknown
+/// fields are ignored (for later additions); `description` may be omitted.
+Manifest read_manifest(const std::filesystem::path& path);
+
+/// Loads `library` (never unloaded) and describes its registry as a manifest, without checking
+/// its SDK version or ABI tag. Throws LibraryLoadError, MissingSymbolError, or
+/// DuplicatePluginError / LoaderError for a malformed registry.
+Manifest manifest_from_library(const std::filesystem::path& library);
+
+/// The manifest text of `manifest`. Its library is written relative to `manifest_dir` when it
+/// lies in that folder or below (normally just the file name), as an absolute path otherwise.
+std::string format_manifest(const Manifest& manifest, const std::filesystem::path& manifest_dir);
+
+/// Writes `manifest` to `out` atomically (temporary file in the same folder, then rename), so no
+/// partial manifest is ever seen. Throws DataError naming the file on failure.
+void write_manifest(const Manifest& manifest, const std::filesystem::path& out);
+
 /// The interface type of each plugin kind.
 template <class T>
 constexpr PluginKind kind_of() {
-  if constexpr (std::is_same_v<T, Filter>) return PluginKind::kFilter;
-  else if constexpr (std::is_same_v<T, SegmentModel>) return PluginKind::kSegmentModel;
-  else if constexpr (std::is_same_v<T, SensorDriver>) return PluginKind::kSensorDriver;
+  if constexpr (std::is_same_v<T, Filter>)
+    return PluginKind::kFilter;
+  else if constexpr (std::is_same_v<T, SegmentModel>)
+    return PluginKind::kSegmentModel;
+  else if constexpr (std::is_same_v<T, SensorDriver>)
+    return PluginKind::kSensorDriver;
   else {
     static_assert(std::is_same_v<T, SwitchingPolicy>, "not a plugin interface");
     return PluginKind::kSwitchingPolicy;
   }
 }
 
-/// Discovers plugins on search paths and creates plugin objects by name.
+/// Discovers plugins on search paths and creates plugin objects by name. Not thread-safe: use
+/// one loader from one thread (or guard it).
 class PluginLoader {
  public:
   /// Discovers the manifests in `search_paths` (directories, searched in order; missing ones are
@@ -133,8 +177,7 @@ class PluginLoader {
 
   /// Creates plugin `name` of kind `kind` from validated params; the pointer keeps the library
   /// loaded. Throws WrongKindError, FactoryError and the loading errors above.
-  std::shared_ptr<Plugin> create_any(std::string_view name, PluginKind kind,
-                                     const Params& params);
+  std::shared_ptr<Plugin> create_any(std::string_view name, PluginKind kind, const Params& params);
 
   /// Typed creation from validated params.
   template <class T>

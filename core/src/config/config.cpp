@@ -1,0 +1,177 @@
+// YAML configuration files as RawValue trees (config.hpp), on yaml-cpp.
+#include "kinfuse_core/config.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <fstream>
+#include <sstream>
+
+#include "kinfuse/errors.hpp"
+
+namespace kinfuse::core {
+namespace {
+
+/// "name:line:col", 1-based, from a yaml-cpp mark (0-based; -1 when unknown).
+std::string location(std::string_view name, const YAML::Mark& mark) {
+  if (mark.line < 0) return std::string(name);
+  return std::string(name) + ":" + std::to_string(mark.line + 1) + ":" +
+         std::to_string(mark.column + 1);
+}
+
+RawValue convert_node(const YAML::Node& node, std::string_view name);
+
+RawValue convert_map(const YAML::Node& node, std::string_view name) {
+  RawValue out;
+  out.kind = RawValue::Kind::kMap;
+  out.where = location(name, node.Mark());
+  for (const auto& pair : node) {
+    const YAML::Node key = pair.first;  // copies: the iterator's value is a temporary
+    if (!key.IsScalar()) {
+      throw DataError(location(name, key.Mark()) + ": a map key must be a plain name");
+    }
+    const std::string& text = key.Scalar();
+    for (const auto& [seen, unused] : out.entries) {
+      if (seen == text) {
+        throw DataError(location(name, key.Mark()) + ": key '" + text +
+                        "' appears more than once in this map");
+      }
+    }
+    RawValue value = convert_node(pair.second, name);
+    // yaml-cpp marks an empty value (`key:` and nothing) at the next token: point at the key.
+    if (pair.second.IsNull()) value.where = location(name, key.Mark());
+    out.entries.emplace_back(text, std::move(value));
+  }
+  return out;
+}
+
+RawValue convert_list(const YAML::Node& node, std::string_view name) {
+  RawValue out;
+  out.kind = RawValue::Kind::kList;
+  out.where = location(name, node.Mark());
+  for (const auto& item : node) out.items.push_back(convert_node(item, name));
+  return out;
+}
+
+RawValue convert_node(const YAML::Node& node, std::string_view name) {
+  switch (node.Type()) {
+    case YAML::NodeType::Map:
+      return convert_map(node, name);
+    case YAML::NodeType::Sequence:
+      return convert_list(node, name);
+    case YAML::NodeType::Scalar:
+      return RawValue::make_scalar(node.Scalar(), location(name, node.Mark()));
+    case YAML::NodeType::Null:
+    case YAML::NodeType::Undefined:
+      break;
+  }
+  // A YAML null (`key:`, `~`, `null`) is an empty scalar.
+  return RawValue::make_scalar({}, location(name, node.Mark()));
+}
+
+const char* kind_name(RawValue::Kind kind) {
+  switch (kind) {
+    case RawValue::Kind::kScalar:
+      return "a scalar";
+    case RawValue::Kind::kList:
+      return "a list";
+    case RawValue::Kind::kMap:
+      return "a map";
+  }
+  return "?";
+}
+
+void set_origin(RawValue& value, const std::string& where) {
+  value.where = where;
+  for (auto& item : value.items) set_origin(item, where);
+  for (auto& [key, entry] : value.entries) set_origin(entry, where);
+}
+
+}  // namespace
+
+RawValue parse_config_text(std::string_view text, std::string_view name) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(std::string(text));
+  } catch (const YAML::Exception& e) {
+    throw DataError(location(name, e.mark) + ": YAML syntax error: " + e.msg);
+  }
+  if (root.IsNull() || !root.IsDefined()) {
+    // An empty document is an empty map.
+    RawValue empty;
+    empty.kind = RawValue::Kind::kMap;
+    empty.where = std::string(name) + ":1:1";
+    return empty;
+  }
+  try {
+    return convert_node(root, name);
+  } catch (const YAML::Exception& e) {
+    throw DataError(location(name, e.mark) + ": YAML error: " + e.msg);
+  }
+}
+
+RawValue load_config_file(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw DataError(path.string() + ": cannot open the configuration file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw DataError(path.string() + ": cannot read the configuration file");
+  return parse_config_text(text.str(), path.string());
+}
+
+RawParams as_params(const RawValue& node, std::string_view what) {
+  if (node.kind == RawValue::Kind::kMap) return node.entries;
+  // `params:` with nothing after it is a YAML null, read as an empty scalar: no parameters.
+  if (node.kind == RawValue::Kind::kScalar && node.scalar.empty()) return {};
+  throw DataError(node.where + ": " + std::string(what) + " must be a map of key: value, got " +
+                  kind_name(node.kind));
+}
+
+const RawValue* find_child(const RawValue& node, std::string_view key) {
+  if (node.kind != RawValue::Kind::kMap) return nullptr;
+  for (const auto& [name, value] : node.entries) {
+    if (name == key) return &value;
+  }
+  return nullptr;
+}
+
+Override parse_override(std::string_view text) {
+  const std::string origin = "--set " + std::string(text);
+  const std::size_t eq = text.find('=');
+  if (eq == std::string_view::npos) {
+    throw DataError(origin + ": an override must read key.path=value");
+  }
+  Override out;
+  const std::string_view key = text.substr(0, eq);
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t dot = key.find('.', start);
+    const std::string_view part =
+        key.substr(start, dot == std::string_view::npos ? dot : dot - start);
+    if (part.empty() || part.find_first_of(" \t") != std::string_view::npos) {
+      throw DataError(origin + ": malformed key '" + std::string(key) +
+                      "' (dot-separated names without blanks expected)");
+    }
+    out.path.emplace_back(part);
+    if (dot == std::string_view::npos) break;
+    start = dot + 1;
+  }
+  const std::string_view value = text.substr(eq + 1);
+  if (value.empty()) {
+    out.value = RawValue::make_scalar({}, origin);
+    return out;
+  }
+  if (value.front() != '[' && value.front() != '{') {
+    // Plain text is taken literally (no YAML interpretation of '#', '- ', ': ').
+    out.value = RawValue::make_scalar(std::string(value), origin);
+    return out;
+  }
+  try {
+    out.value = parse_config_text(value, origin);
+  } catch (const DataError& e) {
+    throw DataError(origin + ": the value does not parse as a YAML list or map (" + e.what() + ")");
+  }
+  set_origin(out.value, origin);
+  return out;
+}
+
+}  // namespace kinfuse::core

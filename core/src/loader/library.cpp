@@ -1,0 +1,146 @@
+// Opening plugin libraries on Boost.DLL and reading their registries.
+#include "library.hpp"
+
+#include <dlfcn.h>
+
+#include <boost/dll/shared_library_load_mode.hpp>
+#include <boost/system/system_error.hpp>
+#include <system_error>
+
+namespace kinfuse::core::detail {
+namespace {
+
+/// RTLD_NOW: resolve everything at load, so a broken library fails here and not mid-run.
+/// RTLD_LOCAL: a plugin's symbols never satisfy another's. RTLD_NODELETE: never unmapped, so no
+/// code or type information a plugin handed out can vanish, not even at process exit.
+boost::dll::load_mode::type plugin_load_mode() {
+  return static_cast<boost::dll::load_mode::type>(RTLD_NOW | RTLD_LOCAL | RTLD_NODELETE);
+}
+
+std::string listed_suffix(const std::filesystem::path& listed_in) {
+  return listed_in.empty() ? std::string() : " (listed in manifest " + listed_in.string() + ")";
+}
+
+const char* text_or_empty(const char* text) {
+  return text == nullptr ? "" : text;
+}
+
+bool known_kind(PluginKind kind) {
+  switch (kind) {
+    case PluginKind::kFilter:
+    case PluginKind::kSegmentModel:
+    case PluginKind::kSensorDriver:
+    case PluginKind::kSwitchingPolicy:
+      return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+std::shared_ptr<OpenedLibrary> open_library(const std::filesystem::path& path,
+                                            const std::filesystem::path& listed_in) {
+  auto library = std::make_shared<OpenedLibrary>();
+  library->path = std::filesystem::absolute(path).lexically_normal();
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(library->path, ec)) {
+    throw LibraryLoadError("plugin library " + library->path.string() + listed_suffix(listed_in) +
+                           " does not exist");
+  }
+  try {
+    library->handle.load(boost::dll::fs::path(library->path.string()), plugin_load_mode());
+  } catch (const boost::system::system_error& e) {
+    throw LibraryLoadError("cannot load plugin library " + library->path.string() +
+                           listed_suffix(listed_in) + ": " + e.what());
+  }
+  if (!library->handle.has(kPluginEntrySymbol)) {
+    throw MissingSymbolError("plugin library " + library->path.string() + listed_suffix(listed_in) +
+                             " does not export the symbol '" + kPluginEntrySymbol +
+                             "' (is it built with KINFUSE_PLUGIN_LIBRARY in one of its sources?)");
+  }
+  auto& entry = library->handle.get<PluginEntryFn>(kPluginEntrySymbol);
+  library->info = entry();
+  if (library->info == nullptr) {
+    throw LoaderError("plugin library " + library->path.string() + ": '" + kPluginEntrySymbol +
+                      "' returned no registry");
+  }
+  if (library->info->class_count > 0 && library->info->classes == nullptr) {
+    throw LoaderError("plugin library " + library->path.string() + ": its registry lists " +
+                      std::to_string(library->info->class_count) + " classes but no table");
+  }
+  return library;
+}
+
+std::string sdk_version_text(const PluginLibraryInfo& info) {
+  return std::to_string(info.sdk_major) + "." + std::to_string(info.sdk_minor) + "." +
+         std::to_string(info.sdk_patch);
+}
+
+void check_compatible(const OpenedLibrary& library) {
+  const PluginLibraryInfo& info = *library.info;
+  if (info.sdk_major != kSdkVersion.major || info.sdk_minor > kSdkVersion.minor) {
+    throw VersionMismatchError(
+        "plugin library " + library.path.string() + " was built against kinfuse SDK " +
+        sdk_version_text(info) + "; this host has SDK " + KINFUSE_SDK_VERSION_STRING +
+        " (a plugin needs the host's major version and a minor version not newer than the "
+        "host's: rebuild it against this SDK)");
+  }
+  const std::string tag = text_or_empty(info.abi_tag);
+  if (tag != kAbiTag) {
+    throw AbiMismatchError("plugin library " + library.path.string() + " was built for ABI '" +
+                           tag + "'; this host has ABI '" + kAbiTag +
+                           "' (rebuild the plugin with the host's compiler, standard library "
+                           "and Eigen)");
+  }
+}
+
+std::vector<PluginDescription> describe_classes(const OpenedLibrary& library) {
+  const PluginLibraryInfo& info = *library.info;
+  std::vector<PluginDescription> out;
+  for (std::size_t i = 0; i < info.class_count; ++i) {
+    const PluginClassInfo& c = info.classes[i];
+    const std::string where =
+        "plugin library " + library.path.string() + ": registry entry " + std::to_string(i);
+    if (c.name == nullptr || *c.name == '\0') throw LoaderError(where + " has no name");
+    if (!known_kind(c.kind)) {
+      throw LoaderError(where + " ('" + c.name + "') has an unknown kind " +
+                        std::to_string(static_cast<int>(c.kind)));
+    }
+    if (c.create == nullptr || c.parameters == nullptr) {
+      throw LoaderError(where + " ('" + c.name + "') lacks its factory or parameter list");
+    }
+    for (const auto& seen : out) {
+      if (seen.name == c.name) {
+        throw DuplicatePluginError("plugin library " + library.path.string() +
+                                   " registers the plugin name '" + c.name + "' twice");
+      }
+    }
+    PluginDescription d;
+    d.name = c.name;
+    d.kind = c.kind;
+    d.version = text_or_empty(c.version);
+    d.description = text_or_empty(c.description);
+    d.sdk_version = sdk_version_text(info);
+    d.library = library.path;
+    out.push_back(std::move(d));
+  }
+  return out;
+}
+
+const PluginClassInfo* find_class(const OpenedLibrary& library, std::string_view name) {
+  for (std::size_t i = 0; i < library.info->class_count; ++i) {
+    const PluginClassInfo& c = library.info->classes[i];
+    if (c.name != nullptr && name == c.name) return &c;
+  }
+  return nullptr;
+}
+
+std::string class_names(const OpenedLibrary& library) {
+  std::string names;
+  for (std::size_t i = 0; i < library.info->class_count; ++i) {
+    names += (i == 0 ? "" : ", ") + std::string(text_or_empty(library.info->classes[i].name));
+  }
+  return names.empty() ? "none" : names;
+}
+
+}  // namespace kinfuse::core::detail
