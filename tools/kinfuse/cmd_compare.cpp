@@ -1,13 +1,160 @@
-// PLACEHOLDER: replaced by the issue that delivers 'kinfuse compare'.
+// kinfuse compare: score filter variants on recordings; tidy CSV, terminal table, HTML report.
+#include <boost/program_options.hpp>
+#include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <mutex>
+#include <string>
+#include <vector>
 
 #include "commands.hpp"
+#include "kinfuse/errors.hpp"
+#include "kinfuse_core/eval/compare.hpp"
+#include "kinfuse_core/eval/paper.hpp"
+#include "kinfuse_core/eval/report.hpp"
 
 namespace kinfuse::cli {
 
-int cmd_compare(int, char**) {
-  std::cerr << "kinfuse compare: not built yet\n";
-  return 2;
+namespace po = boost::program_options;
+
+namespace {
+
+constexpr const char* kUsage =
+    "usage: kinfuse compare --variant NAME=CONFIG[,key=value...] [--variant ...]\n"
+    "                       --recording FILE[,key=value...] [--recording ...]\n"
+    "                       --out DIR [--jobs N] [--markdown FILE] [--no-report]\n\n"
+    "Runs every variant over every recording through the chain engine (in parallel, one job per\n"
+    "recording x variant), scores joint angles against <joint>_ref_angle_{flex,add,rot}_deg and\n"
+    "segment orientations against <segment>_ref_q* (or <imu>_ref_q*) after removing one\n"
+    "constant rotation, and writes DIR/metrics.csv, DIR/cost.csv and DIR/report.html.\n\n"
+    "A variant is a topology file plus overrides, comma separated (commas inside [...] do not\n"
+    "split). Override keys (as `kinfuse run --set`):\n"
+    "  <segment>.filter=NAME            the filter of one segment\n"
+    "  *.filter=NAME                    the filter of every segment (segments.*.filter also "
+    "works)\n"
+    "  <segment>.filter_params.KEY=V    a filter parameter (*. for every segment)\n"
+    "  <segment>.model_params.KEY=V     a segment-model parameter\n"
+    "  <segment>.imu=SOURCE             the IMU source of a segment\n"
+    "  switching.policy=NAME, switching.params.KEY=V, startup.still_seconds=S, startup.heading=H\n"
+    "Recording overrides (after FILE) apply to every variant on that recording, e.g. to map a\n"
+    "single-IMU recording onto configs/single_segment.yaml: --recording tstick.csv,*.imu=stick\n\n"
+    "examples:\n"
+    "  kinfuse compare --variant model_ekf=configs/lower_body_7.yaml \\\n"
+    "      --variant mekf=configs/lower_body_7.yaml,*.filter=mekf \\\n"
+    "      --recording sim/treadmill_4kmh_s1.csv --out out/compare\n"
+    "  kinfuse compare --variant ekf=configs/single_segment.yaml \\\n"
+    "      --recording ../shared/data/broad/02_undisturbed_slow_rotation_B.csv,*.imu=imu \\\n"
+    "      --out out/broad --markdown out/broad/table.md\n\n"
+    "options";
+
+}  // namespace
+
+int cmd_compare(int argc, char** argv) {
+  std::vector<std::string> variant_texts, recording_texts;
+  std::string out_dir, markdown;
+  unsigned jobs = 0;
+  double skip = 2.0;
+  bool no_report = false;
+  std::string title = "kinfuse compare";
+  po::options_description opts(kUsage);
+  opts.add_options()("help,h", "show this help")(
+      "variant,v", po::value(&variant_texts)->composing(),
+      "NAME=CONFIG[,key=value...]: a topology file and overrides (repeatable)")(
+      "recording,r", po::value(&recording_texts)->composing(),
+      "FILE[,key=value...]: a recording CSV and overrides for it (repeatable)")(
+      "out,o", po::value(&out_dir), "output directory (created if missing)")(
+      "jobs,j", po::value(&jobs)->default_value(0),
+      "worker threads (0 = all cores); each job owns its own loader and chain")(
+      "markdown", po::value(&markdown),
+      "also write the summary tables (and the comparison with the paper) as Markdown to FILE "
+      "('-' = stdout)")("alignment-skip", po::value(&skip)->default_value(2.0),
+                        "seconds at the start left out when estimating the constant rotation "
+                        "between reference world and Earth frame")(
+      "title", po::value(&title)->default_value(title), "title of the HTML report")(
+      "no-report", po::bool_switch(&no_report), "do not write report.html (no gnuplot needed)");
+  po::variables_map vm;
+  try {
+    po::store(po::command_line_parser(argc, argv).options(opts).run(), vm);
+    po::notify(vm);
+  } catch (const po::error& e) {
+    std::cerr << "kinfuse compare: " << e.what() << "\n\n" << opts << "\n";
+    return 2;
+  }
+  if (vm.count("help")) {
+    std::cout << opts << "\n";
+    return 0;
+  }
+  if (variant_texts.empty() || recording_texts.empty() || out_dir.empty()) {
+    std::cerr << "kinfuse compare: --variant, --recording and --out are required\n\n"
+              << opts << "\n";
+    return 2;
+  }
+  std::vector<core::eval::VariantSpec> variants;
+  std::vector<core::eval::RecordingSpec> recordings;
+  try {
+    for (const auto& t : variant_texts) variants.push_back(core::eval::parse_variant(t));
+    for (const auto& t : recording_texts) recordings.push_back(core::eval::parse_recording(t));
+  } catch (const Error& e) {
+    std::cerr << "kinfuse compare: " << e.what() << "\n";
+    return 2;
+  }
+  for (std::size_t i = 0; i < recordings.size(); ++i)
+    for (std::size_t k = 0; k < i; ++k)
+      if (recordings[k].name == recordings[i].name) {
+        std::cerr << "kinfuse compare: two recordings are named '" << recordings[i].name << "' ("
+                  << recordings[k].path << ", " << recordings[i].path << ")\n";
+        return 2;
+      }
+  std::filesystem::create_directories(out_dir);
+
+  core::eval::CompareOptions options;
+  options.jobs = jobs;
+  options.alignment_skip_s = skip;
+  const std::size_t total = variants.size() * recordings.size();
+  std::size_t done = 0;
+  options.on_done = [&](const core::eval::TrialResult& r) {
+    ++done;
+    std::cerr << "[" << done << "/" << total << "] " << r.recording << " x " << r.variant;
+    if (r.error.empty())
+      std::cerr << ": " << r.summary.samples << " samples, " << r.summary.realtime_factor
+                << "x real time\n";
+    else
+      std::cerr << ": FAILED: " << r.error << "\n";
+  };
+  const auto results = core::eval::run_compare(variants, recordings, options);
+
+  const std::filesystem::path dir(out_dir);
+  core::eval::write_metrics_csv(dir / "metrics.csv", results);
+  core::eval::write_cost_csv(dir / "cost.csv", results);
+  std::cout << core::eval::format_summary_table(results);
+  const std::string paper_md = core::eval::format_paper_comparison_markdown(results);
+  if (!markdown.empty()) {
+    const std::string md = core::eval::format_summary_markdown(results) + paper_md;
+    if (markdown == "-") {
+      std::cout << md;
+    } else {
+      std::ofstream out(markdown);
+      out << md;
+      if (!out) throw DataError("cannot write " + markdown);
+    }
+  }
+  if (!no_report) {
+    core::eval::ReportOptions ro;
+    ro.title = title;
+    std::string cmd = "kinfuse compare";
+    for (int i = 1; i < argc; ++i) cmd += std::string(" ") + argv[i];
+    ro.command_line = cmd;
+    const auto rs = core::eval::write_html_report(dir / "report.html", results, ro);
+    std::cerr << "wrote " << (dir / "report.html").string() << " (" << rs.figures << " figures), "
+              << (dir / "metrics.csv").string() << ", " << (dir / "cost.csv").string() << "\n";
+  }
+  int failed = 0;
+  for (const auto& r : results) failed += r.error.empty() ? 0 : 1;
+  if (failed) {
+    std::cerr << "kinfuse compare: " << failed << " of " << total << " runs failed\n";
+    return 1;
+  }
+  return 0;
 }
 
 }  // namespace kinfuse::cli

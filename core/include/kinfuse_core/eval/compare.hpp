@@ -1,0 +1,127 @@
+// `kinfuse compare`: runs several variants (a topology file plus overrides) over several
+// recordings, in parallel, through the chain engine, and scores each run against the
+// recording's reference (docs/evaluation.md):
+//  * joint angles `<joint>_ref_angle_{flex,add,rot}_deg` against the chain's joint angles;
+//  * segment orientations `<segment>_ref_q*` (or `<imu source>_ref_q*`, then compared as the
+//    IMU frame q_est q_SI) after removing one constant rotation (alignment.hpp);
+//  * cost: wall time per sample inside Chain::step and the real-time factor of the whole run.
+// Each job (recording x variant) owns its own PluginLoader and Chain; only the scores and a few
+// short excerpts for the report's figures are kept, so long trials do not pile up in memory.
+#pragma once
+
+#include <cstddef>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "kinfuse_core/chain.hpp"
+#include "kinfuse_core/eval/metrics.hpp"
+
+namespace kinfuse::core::eval {
+
+/// One variant: `NAME=CONFIG[,key=value...]`. The overrides use the syntax of
+/// apply_override() (`<segment>.filter=mekf`, `*.filter=mekf`, `switching.policy=...`); a leading
+/// `segments.` is accepted and dropped (`segments.*.filter=mekf` = `*.filter=mekf`).
+struct VariantSpec {
+  std::string name;                    ///< label in tables, CSV and the report
+  std::filesystem::path topology;      ///< the topology file (configs/*.yaml)
+  std::vector<std::string> overrides;  ///< applied in order, after the recording description
+};
+
+/// One recording: `FILE[,key=value...]`: a recording CSV with overrides applied to every variant
+/// run on it (e.g. `*.imu=stick` to map a single-IMU recording onto configs/single_segment.yaml).
+struct RecordingSpec {
+  std::string name;                    ///< the file's stem
+  std::filesystem::path path;          ///< the CSV
+  std::vector<std::string> overrides;  ///< applied after the variant's overrides
+};
+
+/// Parses `NAME=CONFIG[,key=value...]`. Commas inside [...] (list values) do not split.
+/// Throws DataError naming the text when the name or the config is missing.
+VariantSpec parse_variant(std::string_view text);
+/// Parses `FILE[,key=value...]`.
+RecordingSpec parse_recording(std::string_view text);
+/// Splits on commas outside square brackets ("a=[1, 2],b=3" -> "a=[1, 2]", "b=3").
+std::vector<std::string> split_outside_brackets(std::string_view text);
+
+/// One row of the tidy metrics table (one recording x variant x target x axis x window).
+struct MetricRow {
+  std::string recording, variant;
+  std::string target;  ///< joint name (r_knee) or segment name (r_shank)
+  std::string axis;    ///< flex | add | rot for joints; "orientation" for segments
+  std::string window;  ///< min1 | min5 | min10 | min15 | all
+  WindowScore score;   ///< absolute-error box stats, RMSE, r, drift (deg, deg/min)
+};
+
+/// The flexion trajectories of one stride, for the report (paper Figs 4, 6, 8).
+struct StrideExcerpt {
+  std::string slot;                      ///< "min1", "min5", "min10", "min15"
+  std::vector<double> t;                 ///< s, from the recording
+  std::vector<std::uint8_t> right_root;  ///< 1 where the root is a right-side segment (RL)
+  /// Per joint in JointTrack order: estimated and reference flexion, degrees.
+  std::vector<std::vector<double>> est_deg, ref_deg;
+};
+
+/// A downsampled orientation-error series of one segment (report: error over time).
+struct OrientationTrace {
+  std::string segment;
+  std::vector<double> t, err_deg;
+  Quat q_we = Quat::Identity();  ///< the removed constant rotation, Earth -> reference world
+  std::size_t alignment_samples = 0;
+};
+
+/// What one recording x variant job produced.
+struct TrialResult {
+  std::string recording, variant;
+  std::string error;                ///< non-empty when the run failed (then nothing else is set)
+  RunSummary summary;               ///< samples, durations, wall times, switches
+  double step_us_per_sample = 0.0;  ///< summary.step_wall_s / samples, microseconds
+  std::vector<std::string> joints;  ///< joints scored, report order (ankle, knee, hip; r, l)
+  std::vector<std::string> segments_scored;  ///< segments with an orientation reference
+  std::vector<MetricRow> metrics;            ///< every window of every target and axis
+  std::vector<StrideExcerpt> strides;
+  std::vector<OrientationTrace> orientation;
+};
+
+/// Options of run_compare().
+struct CompareOptions {
+  unsigned jobs = 0;  ///< worker threads; 0 = std::thread::hardware_concurrency()
+  /// Seconds at the start of a trial left out when estimating the constant world rotation
+  /// (the filters' settling after start-up); the errors are still scored from t = 0.
+  double alignment_skip_s = 2.0;
+  /// Called once per finished job (from the worker thread, serialised by a mutex).
+  std::function<void(const TrialResult&)> on_done;
+};
+
+/// Runs every variant on every recording and scores it. Results come back in the order
+/// recording-major, variant-minor. A failing job is reported in its TrialResult::error; the
+/// others still run.
+std::vector<TrialResult> run_compare(const std::vector<VariantSpec>& variants,
+                                     const std::vector<RecordingSpec>& recordings,
+                                     const CompareOptions& options);
+
+/// Runs one job (used by run_compare(); exposed for tests).
+TrialResult run_trial(const VariantSpec& variant, const RecordingSpec& recording,
+                      const CompareOptions& options);
+
+/// Sort key of a joint name for report order: ankle, knee, hip, others; right before left.
+int joint_order_rank(std::string_view joint);
+
+/// Writes the tidy metrics CSV: recording, variant, target, axis, window, n, median, q1, q3,
+/// whisker_lo, whisker_hi, rmse, r, drift_deg_per_min (atomic: temporary file, then rename).
+void write_metrics_csv(const std::filesystem::path& path, const std::vector<TrialResult>& results);
+
+/// Writes the cost CSV: recording, variant, samples, duration_s, wall_s, step_us_per_sample,
+/// realtime_factor, root_switches, no_load_samples, error.
+void write_cost_csv(const std::filesystem::path& path, const std::vector<TrialResult>& results);
+
+/// A plain-text summary table (whole-trial flexion median / r per joint, orientation median /
+/// RMSE per segment, cost) for the terminal.
+std::string format_summary_table(const std::vector<TrialResult>& results);
+
+/// The same summary as Markdown tables (per recording: one row per variant).
+std::string format_summary_markdown(const std::vector<TrialResult>& results);
+
+}  // namespace kinfuse::core::eval

@@ -1,0 +1,625 @@
+// The self-contained HTML report with gnuplot SVG figures (report.hpp).
+#include "kinfuse_core/eval/report.hpp"
+
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include "kinfuse/errors.hpp"
+#include "kinfuse_core/estimate_writers.hpp"
+#include "kinfuse_core/eval/paper.hpp"
+
+extern char** environ;
+
+namespace kinfuse::core::eval {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// A private temporary directory, removed with everything in it.
+class TempDir {
+ public:
+  TempDir() {
+    std::string pattern = (std::filesystem::temp_directory_path() / "kinfuse-report-XXXXXX");
+    std::vector<char> buf(pattern.begin(), pattern.end());
+    buf.push_back('\0');
+    if (!::mkdtemp(buf.data()))
+      throw DataError("report: cannot create a temporary directory from " + pattern + ": " +
+                      std::strerror(errno));
+    path_ = buf.data();
+  }
+  ~TempDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path_, ec);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+std::string read_file(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream os;
+  os << in.rdbuf();
+  return os.str();
+}
+
+void write_file(const std::filesystem::path& p, const std::string& text) {
+  std::ofstream out(p, std::ios::binary);
+  out << text;
+  if (!out) throw DataError("report: cannot write " + p.string());
+}
+
+void replace_all(std::string& s, const std::string& from, const std::string& to) {
+  for (std::size_t pos = s.find(from); pos != std::string::npos;
+       pos = s.find(from, pos + to.size()))
+    s.replace(pos, from.size(), to);
+}
+
+std::string html_escape(std::string_view s) {
+  std::string out;
+  for (char c : s) {
+    switch (c) {
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += c;
+    }
+  }
+  return out;
+}
+
+// Text for a gnuplot single-quoted string (the terminal is noenhanced: no markup to escape).
+std::string gp_text(std::string_view s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '\'')
+      out += "''";
+    else
+      out += c;
+  }
+  return out;
+}
+
+std::string num(double v, int precision = 4) {
+  if (!std::isfinite(v)) return "nan";
+  char buf[48];
+  std::snprintf(buf, sizeof buf, "%.*f", precision, v);
+  return buf;
+}
+
+std::string cell(double v, int precision) {
+  return std::isfinite(v) ? num(v, precision) : "–";
+}
+
+const MetricRow* find_row(const TrialResult& r, const std::string& target, const std::string& axis,
+                          const std::string& window) {
+  for (const auto& m : r.metrics)
+    if (m.target == target && m.axis == axis && m.window == window) return &m;
+  return nullptr;
+}
+
+std::string window_title(const std::string& w) {
+  if (w == "all") return "ALL";
+  return w.substr(3) + " MIN";
+}
+
+const char* kPreamble =
+    "set terminal svg size %d,%d dynamic noenhanced font 'sans,9' background rgb 'white'\n"
+    "set output '%s'\n"
+    "set datafile missing 'nan'\n"
+    "set grid ytics lc rgb '#e8e8e8'\n"
+    "set border lc rgb '#555555'\n";
+
+std::string preamble(int w, int h, const std::filesystem::path& svg) {
+  char buf[512];
+  std::snprintf(buf, sizeof buf, kPreamble, w, h, svg.string().c_str());
+  return buf;
+}
+
+// One figure in the making: a script, its data files, its SVG, all in the temp dir.
+class FigureMaker {
+ public:
+  FigureMaker(const std::filesystem::path& dir, std::string gnuplot)
+      : dir_(dir), gnuplot_(std::move(gnuplot)) {}
+  std::filesystem::path data_path(const std::string& name) const { return dir_ / name; }
+  /// Runs `script_body` (after the preamble) and returns the inline SVG.
+  std::string render(int w, int h, const std::string& script_body) {
+    const std::string id = "f" + std::to_string(++count_);
+    const auto svg = dir_ / (id + ".svg");
+    const auto gp = dir_ / (id + ".gp");
+    write_file(gp, preamble(w, h, svg) + script_body);
+    last_width_ = w;
+    return run_gnuplot_svg(gnuplot_, gp, svg, id + "_");
+  }
+  /// The width in px of the last figure rendered (its natural size in the page).
+  int last_width() const { return last_width_; }
+
+ private:
+  std::filesystem::path dir_;
+  std::string gnuplot_;
+  int count_ = 0;
+  int last_width_ = 0;
+};
+
+// The intervals [a, b) of `t` (relative to t0) where flag is set.
+std::vector<std::pair<double, double>> flagged_intervals(const std::vector<double>& t,
+                                                         const std::vector<std::uint8_t>& flag,
+                                                         double t0) {
+  std::vector<std::pair<double, double>> out;
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    if (!flag[i]) continue;
+    const std::size_t a = i;
+    while (i + 1 < t.size() && flag[i + 1]) ++i;
+    out.push_back({t[a] - t0, t[std::min(i + 1, t.size() - 1)] - t0});
+  }
+  return out;
+}
+
+std::string stride_figure(FigureMaker& fm, const TrialResult& r, const std::string& tag) {
+  const std::size_t rows = r.joints.size();
+  const std::size_t cols = r.strides.size();
+  // Margins and spacing in pixels turned into screen fractions (they must not grow with rows).
+  const int width = std::max(520, 220 * static_cast<int>(cols) + 60);
+  const int height = 130 * static_cast<int>(rows) + 70;
+  const double h = height, w = width;
+  std::ostringstream gp;
+  gp << "set multiplot layout " << rows << "," << cols << " margins " << num(45.0 / w) << ","
+     << num(1.0 - 10.0 / w) << "," << num(40.0 / h) << "," << num(1.0 - 45.0 / h) << " spacing "
+     << num(25.0 / w) << "," << num(38.0 / h) << " title '" << gp_text(r.variant)
+     << ": one stride; solid estimate, dashed reference, grey RL (right root)'\n";
+  gp << "set style fill solid 1.0 noborder\nset tics font ',8'\nset format x '%.1f'\n";
+  for (std::size_t c = 0; c < cols; ++c) {
+    const StrideExcerpt& ex = r.strides[c];
+    const auto file = fm.data_path(tag + "_stride" + std::to_string(c) + ".dat");
+    std::ofstream out(file);
+    for (std::size_t i = 0; i < ex.t.size(); ++i) {
+      out << num(ex.t[i] - ex.t.front(), 4);
+      for (std::size_t j = 0; j < rows; ++j) out << ' ' << num(ex.est_deg[j][i], 3);
+      for (std::size_t j = 0; j < rows; ++j) out << ' ' << num(ex.ref_deg[j][i], 3);
+      out << '\n';
+    }
+  }
+  for (std::size_t j = 0; j < rows; ++j) {
+    for (std::size_t c = 0; c < cols; ++c) {
+      const StrideExcerpt& ex = r.strides[c];
+      const auto file = fm.data_path(tag + "_stride" + std::to_string(c) + ".dat");
+      gp << "unset object\n";
+      int k = 1;
+      for (const auto& [a, b] : flagged_intervals(ex.t, ex.right_root, ex.t.front()))
+        gp << "set object " << k++ << " rect from first " << num(a) << ", graph 0 to first "
+           << num(b) << ", graph 1 fc rgb '#dcdcdc' fs solid 1.0 noborder behind\n";
+      gp << "set xrange [0:" << num(ex.t.back() - ex.t.front()) << "]\n";
+      gp << "set title '" << gp_text(r.joints[j]) << "  " << window_title(ex.slot)
+         << "' offset 0,-0.4\n";
+      gp << (j + 1 == rows ? "set xlabel 't (s)' offset 0,0.8\n" : "unset xlabel\n");
+      gp << (c == 0 ? "set ylabel 'deg' offset 1.5,0\n" : "unset ylabel\n");
+      gp << "plot '" << file.string() << "' using 1:" << 2 + j
+         << " with lines lw 1.4 lc rgb '#1f5fa8' notitle, '' using 1:" << 2 + rows + j
+         << " with lines dt 2 lw 1.2 lc rgb '#000000' notitle\n";
+    }
+  }
+  gp << "unset multiplot\n";
+  return fm.render(width, height, gp.str());
+}
+
+// Box plot panels from precomputed statistics (x = category, candlesticks + median line).
+struct BoxPanel {
+  std::string title;
+  std::vector<std::string> labels;
+  std::vector<BoxStats> boxes;
+};
+
+std::string box_figure(FigureMaker& fm, const std::string& tag, const std::string& title,
+                       const std::vector<BoxPanel>& panels, int panel_cols) {
+  const int n = static_cast<int>(panels.size());
+  const int cols = std::max(1, std::min(panel_cols, n));
+  const int rows = (n + cols - 1) / cols;
+  std::ostringstream gp;
+  gp << "set multiplot layout " << rows << "," << cols << " title '" << gp_text(title) << "'\n";
+  gp << "set boxwidth 0.5\nset style fill solid 0.35 border lc rgb '#1f5fa8'\n"
+     << "set tics font ',8'\nset ylabel '|error| (deg)' offset 1.5,0\nset yrange [0:*]\n";
+  for (int p = 0; p < n; ++p) {
+    const BoxPanel& panel = panels[static_cast<std::size_t>(p)];
+    const auto file = fm.data_path(tag + "_box" + std::to_string(p) + ".dat");
+    std::ofstream out(file);
+    for (std::size_t i = 0; i < panel.boxes.size(); ++i) {
+      const BoxStats& b = panel.boxes[i];
+      out << i + 1 << " \"" << panel.labels[i] << "\" " << num(b.q1) << ' ' << num(b.whisker_lo)
+          << ' ' << num(b.whisker_hi) << ' ' << num(b.q3) << ' ' << num(b.median) << '\n';
+    }
+    out.close();
+    gp << "set title '" << gp_text(panel.title) << "'\n";
+    gp << "set xrange [0.4:" << panel.boxes.size() + 0.6 << "]\n";
+    gp << "plot '" << file.string()
+       << "' using 1:3:4:5:6:xtic(2) with candlesticks whiskerbars 0.5 lc rgb '#1f5fa8' notitle, "
+          "'' using 1:7:7:7:7 with candlesticks lw 2.5 lc rgb '#c0392b' fs empty notitle\n";
+  }
+  gp << "unset multiplot\n";
+  return fm.render(std::max(430, 230 * cols + 40), 200 * rows + 40, gp.str());
+}
+
+std::string joint_box_figure(FigureMaker& fm, const TrialResult& r, const std::string& tag) {
+  std::vector<BoxPanel> panels;
+  for (const auto& j : r.joints) {
+    BoxPanel p;
+    p.title = j + " flexion";
+    for (const char* w : {"min1", "min5", "min10", "min15", "all"}) {
+      const MetricRow* m = find_row(r, j, "flex", w);
+      if (!m) continue;
+      p.labels.push_back(window_title(w));
+      p.boxes.push_back(m->score.abs_error);
+    }
+    if (!p.boxes.empty()) panels.push_back(std::move(p));
+  }
+  return box_figure(fm, tag, r.variant + ": absolute flexion error per window", panels, 3);
+}
+
+std::string orientation_box_figure(FigureMaker& fm, const TrialResult& r, const std::string& tag) {
+  BoxPanel p;
+  p.title = "whole trial";
+  for (const auto& s : r.segments_scored) {
+    const MetricRow* m = find_row(r, s, "orientation", "all");
+    if (!m) continue;
+    p.labels.push_back(s);
+    p.boxes.push_back(m->score.abs_error);
+  }
+  return box_figure(fm, tag + "o",
+                    r.variant + ": segment orientation error (one constant rotation removed)", {p},
+                    1);
+}
+
+std::string orientation_trace_figure(FigureMaker& fm, const TrialResult& r,
+                                     const std::string& tag) {
+  // Clip the y axis at twice the largest whole-trial upper whisker, so a start-up transient
+  // does not flatten the rest of the trial.
+  double y_max = 0.0;
+  for (const auto& seg : r.segments_scored)
+    if (const MetricRow* m = find_row(r, seg, "orientation", "all"))
+      if (std::isfinite(m->score.abs_error.whisker_hi))
+        y_max = std::max(y_max, 2.0 * m->score.abs_error.whisker_hi);
+  std::ostringstream gp;
+  gp << "set title '" << gp_text(r.variant) << ": orientation error over time'\n"
+     << "set xlabel 't (s)'\nset ylabel 'deg'\nset yrange [0:"
+     << (y_max > 0.0 ? num(std::max(1.0, y_max), 2) : std::string("*"))
+     << "]\nset key top right font ',8'\nplot ";
+  for (std::size_t k = 0; k < r.orientation.size(); ++k) {
+    const OrientationTrace& tr = r.orientation[k];
+    const auto file = fm.data_path(tag + "_ori" + std::to_string(k) + ".dat");
+    std::ofstream out(file);
+    for (std::size_t i = 0; i < tr.t.size(); ++i)
+      out << num(tr.t[i], 3) << ' ' << num(tr.err_deg[i], 3) << '\n';
+    gp << (k ? ", " : "") << "'" << file.string() << "' using 1:2 with lines lw 1 title '"
+       << gp_text(tr.segment) << "'";
+  }
+  gp << "\n";
+  return fm.render(520, 260, gp.str());
+}
+
+struct FigureSet {
+  std::string kind;     // stride | joint_box | orientation_box | orientation_trace
+  std::string heading;  // section heading
+};
+
+const FigureSet kFigureKinds[] = {
+    {"stride", "Joint flexion over one stride at minutes 1, 5, 10, 15 (paper Figs 4, 6, 8)"},
+    {"joint_box", "Absolute flexion error per window (paper Figs 5, 7, 9)"},
+    {"orientation_box", "Segment orientation error after removing one constant rotation"},
+    {"orientation_trace", "Orientation error over time"},
+};
+
+std::string figure_html(const std::string& kind, const TrialResult& r, const std::string& svg,
+                        int width_px) {
+  return "<figure class=\"kf-figure\" data-kind=\"" + kind + "\" data-variant=\"" +
+         html_escape(r.variant) + "\" style=\"max-width:" + std::to_string(width_px + 10) +
+         "px\"><figcaption>" + html_escape(r.variant) + "</figcaption>" + svg + "</figure>\n";
+}
+
+// Minimal Markdown-table to HTML (only what format_paper_comparison_markdown() writes).
+std::string markdown_tables_to_html(const std::string& md) {
+  std::istringstream in(md);
+  std::string line, html;
+  bool in_table = false, header = false;
+  while (std::getline(in, line)) {
+    if (line.rfind("|", 0) == 0) {
+      if (line.find("|---") == 0) continue;
+      if (!in_table) {
+        html += "<table>\n";
+        in_table = true;
+        header = true;
+      }
+      std::string row = "<tr>";
+      std::size_t pos = 1;
+      while (pos < line.size()) {
+        const auto next = line.find('|', pos);
+        if (next == std::string::npos) break;
+        std::string c = line.substr(pos, next - pos);
+        const auto b = c.find_first_not_of(' '), e = c.find_last_not_of(' ');
+        c = b == std::string::npos ? "" : c.substr(b, e - b + 1);
+        row += (header ? "<th>" : "<td>") + html_escape(c) + (header ? "</th>" : "</td>");
+        pos = next + 1;
+      }
+      html += row + "</tr>\n";
+      header = false;
+      continue;
+    }
+    if (in_table) {
+      html += "</table>\n";
+      in_table = false;
+    }
+    if (line.rfind("#### ", 0) == 0)
+      html += "<h3>" + html_escape(line.substr(5)) + "</h3>\n";
+    else if (!line.empty())
+      html += "<p>" + html_escape(line) + "</p>\n";
+  }
+  if (in_table) html += "</table>\n";
+  return html;
+}
+
+std::string recording_tables(const std::string& recording,
+                             const std::vector<const TrialResult*>& rows) {
+  const PaperCondition cond = detect_condition(recording);
+  std::vector<std::string> joints, segments;
+  for (const auto* r : rows) {
+    for (const auto& j : r->joints)
+      if (std::find(joints.begin(), joints.end(), j) == joints.end()) joints.push_back(j);
+    for (const auto& s : r->segments_scored)
+      if (std::find(segments.begin(), segments.end(), s) == segments.end()) segments.push_back(s);
+  }
+  std::ostringstream h;
+  const bool paper = cond != PaperCondition::kNone;
+  if (!joints.empty()) {
+    h << "<h3>Pearson r of flexion, whole trial</h3>\n<table><tr><th>joint</th>";
+    for (const auto* r : rows) h << "<th>" << html_escape(r->variant) << "</th>";
+    if (paper) h << "<th class=\"paper\">paper</th>";
+    h << "</tr>\n";
+    for (const auto& j : joints) {
+      h << "<tr><td>" << html_escape(j) << "</td>";
+      for (const auto* r : rows) {
+        const MetricRow* m = find_row(*r, j, "flex", "all");
+        h << "<td>" << (m ? cell(m->score.r, 3) : "–") << "</td>";
+      }
+      if (paper) h << "<td class=\"paper\">" << cell(paper_pearson_r(cond, j), 2) << "</td>";
+      h << "</tr>\n";
+    }
+    h << "</table>\n";
+
+    h << "<h3>Median absolute flexion error, whole trial [q1–q3] (deg)</h3>\n<table><tr>"
+         "<th>joint</th>";
+    for (const auto* r : rows) h << "<th>" << html_escape(r->variant) << "</th>";
+    if (paper) h << "<th class=\"paper\">paper</th>";
+    h << "</tr>\n";
+    for (const auto& j : joints) {
+      h << "<tr><td>" << html_escape(j) << "</td>";
+      for (const auto* r : rows) {
+        const MetricRow* m = find_row(*r, j, "flex", "all");
+        h << "<td>"
+          << (m ? cell(m->score.abs_error.median, 2) + " [" + cell(m->score.abs_error.q1, 2) + "–" +
+                      cell(m->score.abs_error.q3, 2) + "]"
+                : "–")
+          << "</td>";
+      }
+      if (paper) h << "<td class=\"paper\">" << cell(paper_median_deg(cond, j), 1) << "</td>";
+      h << "</tr>\n";
+    }
+    h << "</table>\n";
+
+    h << "<h3>Long-term reliability: median |error| per window and drift (flexion)</h3>\n"
+         "<table><tr><th>variant</th><th>joint</th><th>1 MIN</th><th>5 MIN</th><th>10 MIN</th>"
+         "<th>15 MIN</th><th>ALL</th><th>RMSE</th><th>drift (deg/min)</th>"
+         "<th>add / rot median</th></tr>\n";
+    for (const auto* r : rows)
+      for (const auto& j : r->joints) {
+        h << "<tr><td>" << html_escape(r->variant) << "</td><td>" << html_escape(j) << "</td>";
+        for (const char* w : {"min1", "min5", "min10", "min15", "all"}) {
+          const MetricRow* m = find_row(*r, j, "flex", w);
+          h << "<td>" << (m ? cell(m->score.abs_error.median, 2) : "–") << "</td>";
+        }
+        const MetricRow* all = find_row(*r, j, "flex", "all");
+        const MetricRow* add = find_row(*r, j, "add", "all");
+        const MetricRow* rot = find_row(*r, j, "rot", "all");
+        h << "<td>" << (all ? cell(all->score.rmse, 2) : "–") << "</td><td>"
+          << (all ? cell(all->score.drift_per_minute, 4) : "–") << "</td><td>"
+          << (add ? cell(add->score.abs_error.median, 2) : "–") << " / "
+          << (rot ? cell(rot->score.abs_error.median, 2) : "–") << "</td></tr>\n";
+      }
+    h << "</table>\n";
+  }
+  if (!segments.empty()) {
+    h << "<h3>Segment orientation error, whole trial: median / RMSE (deg)</h3>\n<table><tr>"
+         "<th>segment</th>";
+    for (const auto* r : rows) h << "<th>" << html_escape(r->variant) << "</th>";
+    h << "</tr>\n";
+    for (const auto& s : segments) {
+      h << "<tr><td>" << html_escape(s) << "</td>";
+      for (const auto* r : rows) {
+        const MetricRow* m = find_row(*r, s, "orientation", "all");
+        h << "<td>"
+          << (m ? cell(m->score.abs_error.median, 2) + " / " + cell(m->score.rmse, 2) : "–")
+          << "</td>";
+      }
+      h << "</tr>\n";
+    }
+    h << "</table>\n";
+  }
+  h << "<h3>Cost</h3>\n<table><tr><th>variant</th><th>samples</th><th>duration (s)</th>"
+       "<th>µs per sample (chain step)</th><th>× real time (whole run)</th><th>root switches</th>"
+       "<th>no-load samples</th></tr>\n";
+  for (const auto* r : rows) {
+    h << "<tr><td>" << html_escape(r->variant) << "</td>";
+    if (!r->error.empty()) {
+      h << "<td colspan=\"6\" class=\"error\">failed: " << html_escape(r->error) << "</td></tr>\n";
+      continue;
+    }
+    h << "<td>" << r->summary.samples << "</td><td>" << cell(r->summary.duration_s, 1)
+      << "</td><td>" << cell(r->step_us_per_sample, 2) << "</td><td>"
+      << cell(r->summary.realtime_factor, 0) << "</td><td>" << r->summary.root_switches
+      << "</td><td>" << r->summary.no_load_samples << "</td></tr>\n";
+  }
+  h << "</table>\n";
+  return h.str();
+}
+
+const char* kStyle = R"(
+body{font-family:sans-serif;margin:1.2em;color:#222;max-width:1800px}
+h1{font-size:1.5em}h2{font-size:1.25em;border-bottom:2px solid #1f5fa8;margin-top:2em}
+h3{font-size:1.05em;margin-top:1.4em}
+table{border-collapse:collapse;margin:.5em 0;font-size:.85em}
+th,td{border:1px solid #ccc;padding:2px 7px;text-align:right}
+th{background:#f0f3f8}td:first-child,th:first-child{text-align:left}
+.paper{background:#fff6e0}.error{color:#b00;text-align:left}
+.variants{display:flex;flex-wrap:wrap;gap:12px;align-items:flex-start}
+.kf-figure{margin:0;border:1px solid #ddd;padding:4px;flex:1 1 300px}
+.kf-figure figcaption{font-weight:bold;font-size:.9em}
+.kf-figure svg{width:100%;height:auto;display:block}
+.note{color:#555;font-size:.85em}
+)";
+
+}  // namespace
+
+std::string run_gnuplot_svg(const std::string& gnuplot, const std::filesystem::path& script,
+                            const std::filesystem::path& svg_path, const std::string& id_prefix) {
+  const std::filesystem::path err_path = script.string() + ".err";
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 2, err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
+                                   0600);
+  posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
+  std::string arg0 = gnuplot, arg1 = script.string();
+  char* argv[] = {arg0.data(), arg1.data(), nullptr};
+  pid_t pid = 0;
+  const int rc = posix_spawnp(&pid, gnuplot.c_str(), &actions, nullptr, argv, environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (rc != 0)
+    throw DataError("report: cannot run '" + gnuplot + "' (" + std::strerror(rc) +
+                    "); install gnuplot (Debian: apt-get install gnuplot-nox)");
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  const std::string err = read_file(err_path);
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || !std::filesystem::exists(svg_path))
+    throw DataError("report: gnuplot failed on " + script.string() + ": " + err);
+  std::string svg = read_file(svg_path);
+  const auto start = svg.find("<svg");
+  if (start == std::string::npos) throw DataError("report: gnuplot wrote no <svg> element");
+  svg.erase(0, start);
+  for (const char* q : {"'", "\""}) {
+    replace_all(svg, std::string("id=") + q, std::string("id=") + q + id_prefix);
+    replace_all(svg, std::string("href=") + q + "#", std::string("href=") + q + "#" + id_prefix);
+  }
+  replace_all(svg, "url(#", "url(#" + id_prefix);
+  return svg;
+}
+
+ReportSummary write_html_report(const std::filesystem::path& path,
+                                const std::vector<TrialResult>& results,
+                                const ReportOptions& options) {
+  TempDir tmp;
+  FigureMaker fm(tmp.path(), options.gnuplot);
+  ReportSummary summary;
+  std::ostringstream body;
+
+  // Group by recording, keeping the order of the results.
+  std::vector<std::pair<std::string, std::vector<const TrialResult*>>> recs;
+  for (const auto& r : results) {
+    auto it =
+        std::find_if(recs.begin(), recs.end(), [&](auto& p) { return p.first == r.recording; });
+    if (it == recs.end()) {
+      recs.push_back({r.recording, {}});
+      it = recs.end() - 1;
+    }
+    it->second.push_back(&r);
+  }
+
+  const std::string paper_md = format_paper_comparison_markdown(results);
+  if (!paper_md.empty())
+    body << "<section class=\"summary\"><h2>Summary beside the paper</h2>\n"
+         << markdown_tables_to_html(paper_md) << "</section>\n";
+
+  int trial_index = 0;
+  for (const auto& [recording, rows] : recs) {
+    const PaperCondition cond = detect_condition(recording);
+    body << "<section class=\"recording\"><h2>" << html_escape(recording) << "</h2>\n";
+    if (cond != PaperCondition::kNone)
+      body << "<p>Paper condition: <b>" << to_string(cond)
+           << "</b> (its numbers in the shaded columns).</p>\n";
+    body << recording_tables(recording, rows);
+    for (const FigureSet& kind : kFigureKinds) {
+      std::ostringstream figs;
+      for (const auto* r : rows) {
+        if (!r->error.empty()) continue;
+        std::string tag = "t";  // appended piecewise: g++ 12 -O3 misfires -Wrestrict on a + b
+        tag += std::to_string(trial_index);
+        tag += '_';
+        tag += std::to_string(r - &results.front());
+        std::string svg;
+        if (kind.kind == "stride" && !r->joints.empty() && !r->strides.empty())
+          svg = stride_figure(fm, *r, tag);
+        else if (kind.kind == "joint_box" && !r->joints.empty())
+          svg = joint_box_figure(fm, *r, tag);
+        else if (kind.kind == "orientation_box" && !r->segments_scored.empty())
+          svg = orientation_box_figure(fm, *r, tag);
+        else if (kind.kind == "orientation_trace" && !r->orientation.empty())
+          svg = orientation_trace_figure(fm, *r, tag);
+        if (svg.empty()) continue;
+        figs << figure_html(kind.kind, *r, svg, fm.last_width());
+        ++summary.figures;
+      }
+      if (!figs.str().empty())
+        body << "<h3>" << html_escape(kind.heading) << "</h3>\n<div class=\"variants\">\n"
+             << figs.str() << "</div>\n";
+    }
+    body << "</section>\n";
+    ++trial_index;
+  }
+
+  std::ostringstream html;
+  html << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>"
+       << html_escape(options.title) << "</title>\n<meta name=\"kinfuse-figure-count\" content=\""
+       << summary.figures << "\">\n<style>" << kStyle << "</style></head><body>\n<h1>"
+       << html_escape(options.title) << "</h1>\n";
+  if (!options.command_line.empty())
+    html << "<p class=\"note\">Made by <code>" << html_escape(options.command_line)
+         << "</code></p>\n";
+  html << "<p class=\"note\">Errors are absolute differences estimate − reference in degrees "
+          "(joint angles in clinical signs, Cardan Z-X-Y); windows are the 1st, 5th, 10th and "
+          "15th minute from the first sample, and the whole trial. Box plots: median (thick line), "
+          "quartiles (box), whiskers at the furthest sample within 1.5 IQR. Segment "
+          "orientations are scored after removing one constant rotation between the reference "
+          "world and the estimator's Earth frame (quaternion average). Figures drawn by gnuplot."
+          "</p>\n"
+       << body.str() << "</body></html>\n";
+
+  AtomicFile file(path);
+  const std::string text = html.str();
+  if (std::fwrite(text.data(), 1, text.size(), file.stream()) != text.size())
+    throw DataError("report: cannot write " + path.string());
+  file.commit();
+  return summary;
+}
+
+}  // namespace kinfuse::core::eval

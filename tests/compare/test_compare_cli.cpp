@@ -1,0 +1,151 @@
+// `kinfuse compare` end to end: two variants x two short simulated recordings through the real
+// chain engine and plugins produce the tidy CSV and the HTML report; and the single-IMU path on
+// a real RepoIMU T-stick recording.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kExe = KINFUSE_EXE;
+const fs::path kSource = KINFUSE_SOURCE_DIR;
+const fs::path kShared = KINFUSE_SHARED_DIR;
+
+int run(const std::string& cmd) {
+  const int rc = std::system((cmd + " > /dev/null 2>&1").c_str());
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+std::vector<std::string> split(const std::string& line) {
+  std::vector<std::string> out;
+  std::stringstream ss(line);
+  std::string cell;
+  while (std::getline(ss, cell, ',')) out.push_back(cell);
+  return out;
+}
+
+// metrics.csv as rows of column -> value.
+std::vector<std::map<std::string, std::string>> read_csv(const fs::path& p) {
+  std::ifstream in(p);
+  std::string line;
+  std::getline(in, line);
+  const auto header = split(line);
+  std::vector<std::map<std::string, std::string>> rows;
+  while (std::getline(in, line)) {
+    const auto cells = split(line);
+    std::map<std::string, std::string> row;
+    for (std::size_t i = 0; i < header.size() && i < cells.size(); ++i) row[header[i]] = cells[i];
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+const std::map<std::string, std::string>* find(
+    const std::vector<std::map<std::string, std::string>>& rows, const std::string& recording,
+    const std::string& variant, const std::string& target, const std::string& axis,
+    const std::string& window) {
+  for (const auto& r : rows)
+    if (r.at("recording") == recording && r.at("variant") == variant && r.at("target") == target &&
+        r.at("axis") == axis && r.at("window") == window)
+      return &r;
+  return nullptr;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::ostringstream os;
+  os << in.rdbuf();
+  return os.str();
+}
+
+std::size_t count_of(const std::string& text, const std::string& what) {
+  std::size_t n = 0;
+  for (auto p = text.find(what); p != std::string::npos; p = text.find(what, p + what.size())) ++n;
+  return n;
+}
+
+class CompareCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("kinfuse-compare-test-" + std::to_string(::getpid()));
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path dir_;
+};
+
+TEST_F(CompareCli, TwoVariantsOnTwoSimulatedRecordingsWriteTidyCsvAndReport) {
+  const fs::path sim = dir_ / "sim";
+  ASSERT_EQ(run(kExe + " simulate --minutes 0.5 --seed 1 --trial treadmill_4kmh_s1 --quiet --out " +
+                sim.string()),
+            0);
+  ASSERT_EQ(run(kExe +
+                " simulate --condition stairs_loop --minutes 0.5 --seed 2 "
+                "--trial stairs_loop_s2 --quiet --out " +
+                sim.string()),
+            0);
+  const fs::path out = dir_ / "cmp";
+  const std::string config = (kSource / "configs" / "lower_body_7.yaml").string();
+  ASSERT_EQ(run(kExe + " compare --jobs 2 --variant model_ekf=" + config +
+                " --variant gyro=" + config + ",segments.*.filter=gyro_integration --recording " +
+                (sim / "treadmill_4kmh_s1.csv").string() + " --recording " +
+                (sim / "stairs_loop_s2.csv").string() + " --out " + out.string()),
+            0);
+  const auto rows = read_csv(out / "metrics.csv");
+  // Per run: 6 joints x 3 axes + 7 segments, each in windows min1 and all (a 30 s trial).
+  EXPECT_EQ(rows.size(), 2u * 2u * (6u * 3u + 7u) * 2u);
+  for (const char* col : {"recording", "variant", "target", "axis", "window", "n", "median", "q1",
+                          "q3", "whisker_lo", "whisker_hi", "rmse", "r", "drift_deg_per_min"})
+    EXPECT_TRUE(rows.front().count(col)) << col;
+  for (const char* rec : {"treadmill_4kmh_s1", "stairs_loop_s2"})
+    for (const char* var : {"model_ekf", "gyro"}) {
+      const auto* knee = find(rows, rec, var, "r_knee", "flex", "all");
+      ASSERT_NE(knee, nullptr) << rec << " " << var;
+      EXPECT_GT(std::stoul(knee->at("n")), 2900u);
+      const double median = std::stod(knee->at("median"));
+      const double r = std::stod(knee->at("r"));
+      EXPECT_TRUE(std::isfinite(median));
+      // 30 s of walking: the knee flexion is tracked, whatever the filter.
+      EXPECT_LT(median, 15.0) << rec << " " << var;
+      EXPECT_GT(r, 0.8) << rec << " " << var;
+      ASSERT_NE(find(rows, rec, var, "hat", "orientation", "all"), nullptr);
+    }
+  const std::string html = slurp(out / "report.html");
+  // Per run: stride, joint box, orientation box, orientation trace.
+  EXPECT_EQ(count_of(html, "<figure class=\"kf-figure\""), 4u * 4u);
+  EXPECT_EQ(count_of(html, "<svg"), 4u * 4u);
+  EXPECT_NE(html.find("treadmill 4 km/h"), std::string::npos);
+  EXPECT_NE(html.find("stairs loop"), std::string::npos);
+  const std::string cost = slurp(out / "cost.csv");
+  EXPECT_EQ(count_of(cost, "\n"), 5u);  // header + 4 runs
+}
+
+TEST_F(CompareCli, SingleImuRealRecordingScoresOrientationAfterConstantRotation) {
+  const fs::path csv = kShared / "data" / "repoimu" / "tstick_test02_trial1.csv";
+  if (!fs::exists(csv)) GTEST_SKIP() << "shared data missing: " << csv;
+  const fs::path out = dir_ / "real";
+  const std::string config = (kSource / "configs" / "single_segment.yaml").string();
+  ASSERT_EQ(run(kExe + " compare --no-report --variant model_ekf=" + config + " --variant gyro=" +
+                config + ",*.filter=gyro_integration --recording " + csv.string() +
+                ",*.imu=stick --out " + out.string() + " --markdown " + (out / "t.md").string()),
+            0);
+  const auto rows = read_csv(out / "metrics.csv");
+  const auto* ekf = find(rows, "tstick_test02_trial1", "model_ekf", "body", "orientation", "all");
+  ASSERT_NE(ekf, nullptr);
+  EXPECT_GT(std::stoul(ekf->at("n")), 8000u);
+  EXPECT_LT(std::stod(ekf->at("median")), 5.0);  // a slow 90 s T-stick trial
+  const std::string md = slurp(out / "t.md");
+  EXPECT_NE(md.find("tstick_test02_trial1"), std::string::npos);
+}
+
+}  // namespace
