@@ -1,13 +1,162 @@
-// PLACEHOLDER: replaced by the issue that delivers 'kinfuse simulate'.
+// kinfuse simulate: writes a synthetic walking recording with exact ground truth, produced by
+// the SensorDriver plugin `simulated_walk` (created through the plugin loader by name).
+#include <boost/program_options.hpp>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
 #include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include "commands.hpp"
+#include "kinfuse_core/loader.hpp"
+#include "kinfuse_core/recording_writer.hpp"
 
 namespace kinfuse::cli {
+namespace {
 
-int cmd_simulate(int, char**) {
-  std::cerr << "kinfuse simulate: not built yet\n";
-  return 2;
+namespace po = boost::program_options;
+namespace fs = std::filesystem;
+
+void print_help(std::ostream& os, const po::options_description& opts) {
+  os << "usage: kinfuse simulate --condition treadmill|stairs_loop [options] --out DIR\n\n"
+        "Generates a synthetic walk (7 IMUs on feet, shanks, thighs and lower back, two\n"
+        "insoles, exact reference orientations and joint angles) with the simulated_walk\n"
+        "plugin and writes DIR/<trial>.csv (wide-CSV recording) and\n"
+        "DIR/<trial>_description.yaml (recording description), ready for `kinfuse run`.\n\n"
+        "Examples (the paper's three conditions):\n"
+        "  kinfuse simulate --condition treadmill --speed-kmh 4 --minutes 15 --seed 1 --out sim\n"
+        "  kinfuse simulate --condition treadmill --speed-kmh 6 --minutes 15 --seed 1 --out sim\n"
+        "  kinfuse simulate --condition stairs_loop --minutes 15 --seed 1 --out sim\n\n"
+     << opts
+     << "\nAny other parameter of simulated_walk (see `kinfuse plugins show simulated_walk`)\n"
+        "with --set KEY=VALUE, e.g. --set gyr_noise_deg_s=0.5 --set jitter_ms=1.\n";
+}
+
+/// `12.5` -> "12.5", `4` -> "4" (for trial names).
+std::string short_number(double v) {
+  std::ostringstream os;
+  os << v;
+  return os.str();
+}
+
+}  // namespace
+
+int cmd_simulate(int argc, char** argv) {
+  std::string condition = "treadmill", out, trial, field = "homogeneous";
+  double speed = 0.0, minutes = 15.0, height = 1.78, mass = 74.0, rate = 100.0;
+  long long seed = 1;
+  bool no_noise = false, noise = false, quiet = false;
+  std::vector<std::string> sets, plugin_paths;
+  po::options_description opts("options");
+  opts.add_options()("help,h", "show this help")(
+      "condition", po::value(&condition)->value_name("NAME"), "treadmill (default) | stairs_loop")(
+      "speed-kmh", po::value(&speed)->value_name("V"),
+      "belt / walking speed, km/h (default 4 on the treadmill, 2.6 on the stairs loop)")(
+      "minutes", po::value(&minutes)->value_name("M"), "length, minutes (default 15)")(
+      "seed", po::value(&seed)->value_name("N"), "seed of every random choice (default 1)")(
+      "field", po::value(&field)->value_name("KIND"),
+      "magnetic field: homogeneous (default) | gait_lab (dipoles below the floor)")(
+      "noise", po::bool_switch(&noise), "sensor errors on (the default)")(
+      "no-noise", po::bool_switch(&no_noise), "exact sensor signals (no noise, bias, scale)")(
+      "height", po::value(&height)->value_name("M"), "body height, m (default 1.78)")(
+      "mass", po::value(&mass)->value_name("KG"), "body mass, kg (default 74)")(
+      "rate", po::value(&rate)->value_name("HZ"), "sample rate, Hz (default 100)")(
+      "set", po::value(&sets)->value_name("KEY=VALUE")->composing(),
+      "any other simulated_walk parameter")(
+      "trial", po::value(&trial)->value_name("NAME"),
+      "trial name (default <condition>_<speed>kmh_seed<seed>)")(
+      "out,o", po::value(&out)->value_name("DIR"), "output directory (created)")(
+      "plugin-path", po::value(&plugin_paths)->value_name("DIR")->composing(),
+      "extra plugin directory (searched after $KINFUSE_PLUGIN_PATH)")(
+      "quiet,q", po::bool_switch(&quiet), "no summary");
+  po::variables_map vm;
+  try {
+    po::store(po::command_line_parser(argc, argv).options(opts).run(), vm);
+    po::notify(vm);
+  } catch (const po::error& e) {
+    std::cerr << "kinfuse simulate: " << e.what() << "\n\n";
+    print_help(std::cerr, opts);
+    return 2;
+  }
+  if (vm.count("help")) {
+    print_help(std::cout, opts);
+    return 0;
+  }
+  if (out.empty()) {
+    std::cerr << "kinfuse simulate: --out is required\n\n";
+    print_help(std::cerr, opts);
+    return 2;
+  }
+  if (noise && no_noise) {
+    std::cerr << "kinfuse simulate: --noise and --no-noise exclude each other\n";
+    return 2;
+  }
+
+  RawParams raw;
+  auto add = [&](const std::string& key, const std::string& value, const std::string& where) {
+    raw.emplace_back(key, RawValue::make_scalar(value, where));
+  };
+  add("condition", condition, "--condition");
+  add("speed_kmh", short_number(speed), "--speed-kmh");
+  add("minutes", short_number(minutes), "--minutes");
+  add("seed", std::to_string(seed), "--seed");
+  add("field", field, "--field");
+  add("noise", no_noise ? "false" : "true", "--no-noise");
+  add("height_m", short_number(height), "--height");
+  add("mass_kg", short_number(mass), "--mass");
+  add("rate_hz", short_number(rate), "--rate");
+  for (const std::string& s : sets) {
+    const auto eq = s.find('=');
+    if (eq == std::string::npos || eq == 0) {
+      std::cerr << "kinfuse simulate: --set expects KEY=VALUE, got '" << s << "'\n";
+      return 2;
+    }
+    const std::string key = s.substr(0, eq);
+    bool replaced = false;
+    for (auto& [k, v] : raw)
+      if (k == key) {
+        v = RawValue::make_scalar(s.substr(eq + 1), "--set " + s);
+        replaced = true;
+      }
+    if (!replaced) add(key, s.substr(eq + 1), "--set " + s);
+  }
+
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<fs::path> extra(plugin_paths.begin(), plugin_paths.end());
+  core::PluginLoader loader(core::PluginLoader::default_search_paths(extra));
+  std::shared_ptr<SensorDriver> driver =
+      loader.create<SensorDriver>("simulated_walk", raw, "sensor driver simulated_walk");
+  driver->open("");
+
+  if (trial.empty()) {
+    const double v = speed > 0.0 ? speed : (condition == "stairs_loop" ? 2.6 : 4.0);
+    trial = condition + "_" + short_number(v) + "kmh_seed" + std::to_string(seed);
+  }
+  const fs::path dir(out);
+  fs::create_directories(dir);
+  const fs::path csv = dir / (trial + ".csv");
+  const fs::path desc = dir / (trial + "_description.yaml");
+
+  Frame frame;
+  frame.resize_for(driver->layout());
+  core::RecordingWriter writer(csv, driver->layout());
+  while (driver->read(frame)) writer.write(frame);
+  // Read after the last frame: the description then carries the run's residual statistics.
+  const std::string description = driver->recording_description();
+  writer.commit();
+  core::write_text_file_atomic(desc, description);
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (!quiet) {
+    std::printf("wrote %s (%zu samples, %.1f s of recording) and %s in %.2f s\n",
+                csv.string().c_str(), writer.rows(), frame.t, desc.string().c_str(), wall);
+    std::istringstream lines(description);
+    for (std::string line; std::getline(lines, line);)
+      if (line.rfind("# ", 0) == 0) std::printf("  %s\n", line.c_str() + 2);
+  }
+  return 0;
 }
 
 }  // namespace kinfuse::cli

@@ -1,0 +1,57 @@
+// Writer of the wide-CSV recording format (../shared/docs/data-format.md): one header row, one
+// row per sample, `t_s` first, then per IMU `<src>_{gyr,acc,mag}_{x,y,z}_{rad_s,m_s2,uT}`, per
+// insole `<src>_force_n` and `<src>_cop_{x,y,z}_m`, per reference orientation
+// `<src>_ref_q{w,x,y,z}` (scalar first) and the reference scalars (angles given in rad in the
+// Frame are written in degrees when their column name ends in `_deg`). Missing values are `nan`.
+// The file is written to `<path>.tmp` and renamed on commit(): nothing partial is ever left.
+#pragma once
+
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "kinfuse/types.hpp"
+
+namespace kinfuse::core {
+
+/// Streams frames of one layout into a wide-CSV recording.
+class RecordingWriter {
+ public:
+  /// Opens `<path>.tmp` and writes the header for `layout`. `significant_digits` (6..17) is the
+  /// precision of every number. Throws DataError naming the file if it cannot be created.
+  RecordingWriter(std::filesystem::path path, const RecordingLayout& layout,
+                  int significant_digits = 9);
+  /// Removes the temporary file unless commit() succeeded.
+  ~RecordingWriter();
+  RecordingWriter(const RecordingWriter&) = delete;
+  RecordingWriter& operator=(const RecordingWriter&) = delete;
+
+  /// Appends one row. The frame must be sized for the layout (DataError otherwise).
+  void write(const Frame& frame);
+  /// Flushes, closes and renames the temporary file onto the final path. Throws DataError.
+  void commit();
+  /// Rows written so far.
+  std::size_t rows() const { return rows_; }
+  /// The column names, in order.
+  const std::vector<std::string>& columns() const { return columns_; }
+
+ private:
+  void put(double value, double factor = 1.0);
+  void fail(const std::string& what);
+  std::filesystem::path path_, tmp_;
+  RecordingLayout layout_;
+  std::vector<std::string> columns_;
+  std::vector<double> scalar_factor_;  // per reference scalar: rad -> deg or 1
+  std::FILE* file_ = nullptr;
+  std::string line_;
+  int digits_;
+  std::size_t rows_ = 0;
+  bool committed_ = false;
+};
+
+/// Writes `text` to `path` through a temporary file and a rename. Throws DataError.
+void write_text_file_atomic(const std::filesystem::path& path, std::string_view text);
+
+}  // namespace kinfuse::core

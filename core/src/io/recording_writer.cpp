@@ -1,0 +1,152 @@
+// Wide-CSV recording writer (atomic: temporary file + rename).
+#include "kinfuse_core/recording_writer.hpp"
+
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <numbers>
+#include <system_error>
+
+#include "kinfuse/errors.hpp"
+
+namespace kinfuse::core {
+
+namespace {
+bool ends_with(std::string_view s, std::string_view suffix) {
+  return s.size() >= suffix.size() && s.substr(s.size() - suffix.size()) == suffix;
+}
+}  // namespace
+
+RecordingWriter::RecordingWriter(std::filesystem::path path, const RecordingLayout& layout,
+                                 int significant_digits)
+    : path_(std::move(path)), layout_(layout), digits_(significant_digits) {
+  if (digits_ < 6 || digits_ > 17)
+    throw ParameterError("significant_digits", "significant_digits must be in 6..17");
+  tmp_ = path_;
+  tmp_ += ".tmp";
+  columns_.push_back("t_s");
+  static const char* kAxes[3] = {"x", "y", "z"};
+  for (const std::string& s : layout_.imu_sources) {
+    for (const char* a : kAxes) columns_.push_back(s + "_gyr_" + a + "_rad_s");
+    for (const char* a : kAxes) columns_.push_back(s + "_acc_" + a + "_m_s2");
+    for (const char* a : kAxes) columns_.push_back(s + "_mag_" + a + "_uT");
+  }
+  for (const std::string& s : layout_.insole_sources) {
+    columns_.push_back(s + "_force_n");
+    for (const char* a : kAxes) columns_.push_back(s + "_cop_" + a + "_m");
+  }
+  for (const std::string& s : layout_.reference_quats)
+    for (const char* a : {"w", "x", "y", "z"}) columns_.push_back(s + "_ref_q" + a);
+  for (const std::string& s : layout_.reference_scalars) {
+    columns_.push_back(s);
+    scalar_factor_.push_back(ends_with(s, "_deg") ? 180.0 / std::numbers::pi : 1.0);
+  }
+  file_ = std::fopen(tmp_.c_str(), "wb");
+  if (file_ == nullptr)
+    throw DataError("cannot create recording file '" + tmp_.string() +
+                    "': " + std::generic_category().message(errno));
+  line_.reserve(32 * columns_.size());
+  for (std::size_t i = 0; i < columns_.size(); ++i) {
+    if (i) line_ += ',';
+    line_ += columns_[i];
+  }
+  line_ += '\n';
+  if (std::fwrite(line_.data(), 1, line_.size(), file_) != line_.size()) fail("write header");
+}
+
+RecordingWriter::~RecordingWriter() {
+  if (file_ != nullptr) std::fclose(file_);
+  if (!committed_) {
+    std::error_code ec;
+    std::filesystem::remove(tmp_, ec);
+  }
+}
+
+void RecordingWriter::fail(const std::string& what) {
+  throw DataError("recording file '" + tmp_.string() + "': cannot " + what + ": " +
+                  std::generic_category().message(errno));
+}
+
+void RecordingWriter::put(double value, double factor) {
+  line_ += ',';
+  if (!std::isfinite(value)) {
+    line_ += "nan";
+    return;
+  }
+  char buf[40];
+  const auto r =
+      std::to_chars(buf, buf + sizeof buf, value * factor, std::chars_format::general, digits_);
+  line_.append(buf, r.ptr);
+}
+
+void RecordingWriter::write(const Frame& f) {
+  if (file_ == nullptr) throw UsageError("RecordingWriter::write after commit");
+  if (f.imus.size() != layout_.imu_sources.size() ||
+      f.insoles.size() != layout_.insole_sources.size() ||
+      f.reference_quats.size() != layout_.reference_quats.size() ||
+      f.reference_scalars.size() != layout_.reference_scalars.size())
+    throw DataError("recording file '" + path_.string() + "': frame at t = " + std::to_string(f.t) +
+                    " s does not match the layout");
+  line_.clear();
+  char buf[40];
+  const auto r = std::to_chars(buf, buf + sizeof buf, f.t, std::chars_format::general, 15);
+  line_.append(buf, r.ptr);
+  for (const ImuSample& s : f.imus) {
+    for (int i = 0; i < 3; ++i) put(s.gyr(i));
+    for (int i = 0; i < 3; ++i) put(s.acc(i));
+    for (int i = 0; i < 3; ++i) put(s.mag(i));
+  }
+  for (const InsoleSample& s : f.insoles) {
+    put(s.force);
+    for (int i = 0; i < 3; ++i) put(s.cop(i));
+  }
+  for (const ReferenceOrientation& q : f.reference_quats) {
+    const double nan = kMissing;
+    put(q.valid ? q.q.w() : nan);
+    put(q.valid ? q.q.x() : nan);
+    put(q.valid ? q.q.y() : nan);
+    put(q.valid ? q.q.z() : nan);
+  }
+  for (std::size_t i = 0; i < f.reference_scalars.size(); ++i)
+    put(f.reference_scalars[i], scalar_factor_[i]);
+  line_ += '\n';
+  if (std::fwrite(line_.data(), 1, line_.size(), file_) != line_.size()) fail("write");
+  ++rows_;
+}
+
+void RecordingWriter::commit() {
+  if (file_ == nullptr) throw UsageError("RecordingWriter::commit called twice");
+  const bool ok = std::fflush(file_) == 0;
+  const bool closed = std::fclose(file_) == 0;
+  file_ = nullptr;
+  if (!ok || !closed) fail("flush");
+  std::error_code ec;
+  std::filesystem::rename(tmp_, path_, ec);
+  if (ec)
+    throw DataError("cannot rename '" + tmp_.string() + "' to '" + path_.string() +
+                    "': " + ec.message());
+  committed_ = true;
+}
+
+void write_text_file_atomic(const std::filesystem::path& path, std::string_view text) {
+  std::filesystem::path tmp = path;
+  tmp += ".tmp";
+  std::FILE* f = std::fopen(tmp.c_str(), "wb");
+  if (f == nullptr)
+    throw DataError("cannot create '" + tmp.string() +
+                    "': " + std::generic_category().message(errno));
+  const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
+  const bool closed = std::fclose(f) == 0;
+  std::error_code ec;
+  if (!ok || !closed) {
+    std::filesystem::remove(tmp, ec);
+    throw DataError("cannot write '" + tmp.string() + "'");
+  }
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::filesystem::remove(tmp, ec);
+    throw DataError("cannot rename '" + tmp.string() + "' to '" + path.string() + "'");
+  }
+}
+
+}  // namespace kinfuse::core

@@ -1,0 +1,461 @@
+// Tests of the synthetic walker: physical consistency of the sensor signals with the exact
+// kinematics, the gait it produces, and reproducibility.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <numbers>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "kinfuse/kinematics.hpp"
+#include "kinfuse_sim/walker.hpp"
+
+namespace kinfuse::sim {
+namespace {
+
+constexpr double kDeg = 180.0 / std::numbers::pi;
+
+WalkConfig exact_config(double seconds, double rate_hz = 100.0) {
+  WalkConfig c;
+  c.duration_s = seconds;
+  c.rate_hz = rate_hz;
+  c.noise = false;
+  c.saturate = false;
+  return c;
+}
+
+// q_{k+1} = q_k exp(dt * (w_k + w_{k+1}) / 2 + dt^2 / 12 w_k x w_{k+1}) (second order with the
+// coning correction), body-frame rates.
+Quat integrate_step(const Quat& q, const Vec3& w0, const Vec3& w1, double dt) {
+  const Vec3 phi = 0.5 * dt * (w0 + w1) + dt * dt / 12.0 * w0.cross(w1);
+  const double a = phi.norm();
+  const Quat dq = a > 0 ? Quat(Eigen::AngleAxisd(a, phi / a)) : Quat::Identity();
+  return (q * dq).normalized();
+}
+
+TEST(SimWalker, IntegratedNoiselessGyroscopesReproduceReferenceOrientationOverOneMinute) {
+  Walker w(exact_config(65.0, 400.0));
+  Frame f;
+  f.resize_for(w.layout());
+  ASSERT_TRUE(w.next(f));
+  std::array<Quat, kSegmentCount> q;
+  std::array<Vec3, kSegmentCount> prev;
+  for (int s = 0; s < kSegmentCount; ++s) {
+    q[s] = f.reference_quats[s].q * w.mounting(s).q_si;  // IMU -> world
+    prev[s] = f.imus[s].gyr;
+  }
+  double t_prev = f.t, worst = 0.0;
+  while (w.next(f)) {
+    for (int s = 0; s < kSegmentCount; ++s) {
+      q[s] = integrate_step(q[s], prev[s], f.imus[s].gyr, f.t - t_prev);
+      prev[s] = f.imus[s].gyr;
+      const Quat ref = f.reference_quats[s].q * w.mounting(s).q_si;
+      worst = std::max(worst, angle_between(q[s], ref) * kDeg);
+    }
+    t_prev = f.t;
+  }
+  RecordProperty("max_gyro_integration_error_deg", std::to_string(worst));
+  EXPECT_LT(worst, 0.1) << "integrated gyroscope drifts from the reference orientation";
+  EXPECT_GT(t_prev, 60.0);
+}
+
+TEST(SimWalker, NoiselessAccelerometerIsSecondDerivativeOfImuPositionMinusGravityInSensorFrame) {
+  const double rate = 1000.0, h = 1.0 / rate;
+  Walker w(exact_config(9.0, rate));  // still, ramp and 4 s of walking
+  Frame f;
+  f.resize_for(w.layout());
+  std::vector<std::array<Vec3, kSegmentCount>> pos;
+  std::vector<std::array<Vec3, kSegmentCount>> acc_meas;
+  std::vector<std::array<Quat, kSegmentCount>> q_world_imu;
+  while (w.next(f)) {
+    pos.push_back(w.truth().imu_pos);
+    std::array<Vec3, kSegmentCount> a;
+    std::array<Quat, kSegmentCount> q;
+    for (int s = 0; s < kSegmentCount; ++s) {
+      a[s] = f.imus[s].acc;
+      q[s] = f.reference_quats[s].q * w.mounting(s).q_si;
+    }
+    acc_meas.push_back(a);
+    q_world_imu.push_back(q);
+  }
+  double worst = 0.0, peak = 0.0;
+  for (std::size_t k = 1; k + 1 < pos.size(); ++k)
+    for (int s = 0; s < kSegmentCount; ++s) {
+      if (k < 2 || k + 2 >= pos.size()) continue;
+      // Fourth-order central second difference.
+      const Vec3 a_world = (-pos[k + 2][s] + 16.0 * pos[k + 1][s] - 30.0 * pos[k][s] +
+                            16.0 * pos[k - 1][s] - pos[k - 2][s]) /
+                           (12.0 * h * h);
+      const Vec3 expected = rotate_inverse(q_world_imu[k][s], a_world - gravity_earth());  // eq 6
+      worst = std::max(worst, (expected - acc_meas[k][s]).norm());
+      peak = std::max(peak, a_world.norm());
+    }
+  RecordProperty("max_accelerometer_mismatch_m_s2", std::to_string(worst));
+  EXPECT_LT(worst, 2e-3);
+  EXPECT_GT(peak, 5.0) << "the test must see real walking accelerations";
+}
+
+TEST(SimWalker, StandingStillAccelerometersReadGravityUpAndGyroscopesZero) {
+  Walker w(exact_config(2.0));
+  Frame f;
+  f.resize_for(w.layout());
+  ASSERT_TRUE(w.next(f));
+  for (int s = 0; s < kSegmentCount; ++s) {
+    const Vec3 up_world = rotate(f.reference_quats[s].q * w.mounting(s).q_si, f.imus[s].acc);
+    EXPECT_NEAR(up_world.y(), kGravity, 1e-9) << segment_name(s);
+    EXPECT_NEAR(up_world.x(), 0.0, 1e-9);
+    EXPECT_NEAR(f.imus[s].gyr.norm(), 0.0, 1e-12);
+  }
+}
+
+TEST(SimWalker, JointCentresOfNeighbouringSegmentsCoincideAtAllTimes) {
+  Walker w(exact_config(40.0));
+  Frame f;
+  f.resize_for(w.layout());
+  double worst = 0.0;
+  while (w.next(f))
+    for (int j = 0; j < kJointCount; ++j)
+      worst = std::max(worst, (w.truth().joint_centre[j][0] - w.truth().joint_centre[j][1]).norm());
+  EXPECT_LT(worst, 1e-9);
+}
+
+// The normative curves straight from the shared file (not the embedded copy).
+struct Normative {
+  std::vector<std::string> names;
+  std::vector<std::vector<double>> rows;
+  double at(const std::string& col, double phase) const {
+    std::size_t c = 0;
+    while (c < names.size() && names[c] != col) ++c;
+    if (c == names.size()) throw std::runtime_error("no column " + col);
+    const double p = (phase - std::floor(phase)) * 50.0;
+    const std::size_t i = static_cast<std::size_t>(p);
+    const double u = p - static_cast<double>(i);
+    return (1.0 - u) * rows[i][c] + u * rows[std::min<std::size_t>(i + 1, 50)][c];
+  }
+};
+
+Normative read_normative() {
+  std::ifstream in(std::string(KINFUSE_SHARED_DIR) + "/data/normative_gait/normal_gait.mot");
+  if (!in) throw std::runtime_error("cannot open normal_gait.mot");
+  Normative n;
+  std::string line;
+  while (std::getline(in, line) && line != "endheader") {
+  }
+  std::getline(in, line);
+  std::istringstream hs(line);
+  for (std::string s; hs >> s;) n.names.push_back(s);
+  while (std::getline(in, line)) {
+    std::istringstream ls(line);
+    std::vector<double> r;
+    for (double v; ls >> v;) r.push_back(v);
+    if (r.size() == n.names.size()) n.rows.push_back(r);
+  }
+  return n;
+}
+
+TEST(SimWalker, NoiselessReferenceJointAnglesReproduceTheNormativeCurves) {
+  const Normative norm = read_normative();
+  ASSERT_EQ(norm.rows.size(), 51u);
+  WalkConfig c = exact_config(30.0);
+  c.stride_time_cv = 0.0;
+  c.amplitude_cv = 0.0;
+  Walker w(c);
+  Frame f;
+  f.resize_for(w.layout());
+  const double s = w.amplitude_scale();
+  struct Check {
+    int joint, axis;
+    const char* column;
+    int channel;
+    double sign;
+    double phase_offset;
+  };
+  // Knee: the file's knee_angle is flexion negative; the reference is flexion positive.
+  const Check checks[] = {
+      {kRHip, 0, "hip_flexion_r", kHipFlexion, 1, 0.0},
+      {kRHip, 1, "hip_adduction_r", kHipAdduction, 1, 0.0},
+      {kRHip, 2, "hip_rotation_r", kHipRotation, 1, 0.0},
+      {kRKnee, 0, "knee_angle_r", kKneeAngle, -1, 0.0},
+      {kRAnkle, 0, "ankle_angle_r", kAnkleAngle, 1, 0.0},
+      {kLHip, 0, "hip_flexion_l", kHipFlexionL, 1, 0.5},
+      {kLHip, 1, "hip_adduction_l", kHipAdductionL, 1, 0.5},
+      {kLHip, 2, "hip_rotation_l", kHipRotationL, 1, 0.5},
+      {kLKnee, 0, "knee_angle_l", kKneeAngleL, -1, 0.5},
+      {kLAnkle, 0, "ankle_angle_l", kAnkleAngleL, 1, 0.5},
+  };
+  std::vector<double> worst(std::size(checks), 0.0), sq(std::size(checks), 0.0);
+  std::size_t n = 0;
+  while (w.next(f)) {
+    if (w.truth().alpha < 1.0) continue;
+    ++n;
+    for (std::size_t i = 0; i < std::size(checks); ++i) {
+      const Check& k = checks[i];
+      const double ref = f.reference_scalars[3 * k.joint + k.axis] * kDeg;
+      // Undo the stride-length amplitude scale about the cycle mean.
+      const double m = w.drive().mean(k.channel) * kDeg;
+      const double unscaled = k.sign * (m + (k.sign * ref - m) / s);
+      // Both sides against the file's own columns at the walker's (right heel strike) phase.
+      const double expected = k.sign * norm.at(k.column, w.truth().phase);
+      worst[i] = std::max(worst[i], std::abs(unscaled - expected));
+      sq[i] += (unscaled - expected) * (unscaled - expected);
+    }
+    // Knee and ankle have no ab/adduction or rotation in the drive.
+    EXPECT_NEAR(f.reference_scalars[3 * kRKnee + 1], 0.0, 1e-9);
+    EXPECT_NEAR(f.reference_scalars[3 * kLAnkle + 2], 0.0, 1e-9);
+  }
+  ASSERT_GT(n, 2000u);
+  // 8 harmonics fit the 2 %-step table (whose last row does not quite close the cycle) to
+  // better than 1.5 deg everywhere and 0.5 deg rms.
+  for (std::size_t i = 0; i < std::size(checks); ++i) {
+    EXPECT_LT(worst[i], 1.5) << checks[i].column << " (deg)";
+    EXPECT_LT(std::sqrt(sq[i] / static_cast<double>(n)), 0.5) << checks[i].column << " (deg)";
+  }
+  EXPECT_GT(s, 0.8);
+  EXPECT_LT(s, 1.2);
+}
+
+TEST(SimWalker, InsolesGiveSixtyFortyStanceSwingAndTwoDoubleSupportsPerCycle) {
+  WalkConfig c = exact_config(60.0);
+  Walker w(c);
+  Frame f;
+  f.resize_for(w.layout());
+  std::size_t n = 0, r_loaded = 0, l_loaded = 0, both = 0, none = 0, ds_starts = 0;
+  bool prev_both = false;
+  double peak = 0.0;
+  while (w.next(f)) {
+    if (w.truth().alpha < 1.0) continue;
+    const bool r = f.insoles[0].force > 0.0, l = f.insoles[1].force > 0.0;
+    ++n;
+    r_loaded += r;
+    l_loaded += l;
+    both += r && l;
+    none += !r && !l;
+    if (r && l && !prev_both) ++ds_starts;
+    prev_both = r && l;
+    peak = std::max(peak, f.insoles[0].force);
+    EXPECT_EQ(r, std::isfinite(f.insoles[0].cop.x())) << "COP given exactly while loaded";
+  }
+  const double nd = static_cast<double>(n);
+  EXPECT_NEAR(r_loaded / nd, 0.60, 0.015);
+  EXPECT_NEAR(l_loaded / nd, 0.60, 0.015);
+  EXPECT_NEAR(both / nd, 0.20, 0.015);
+  EXPECT_EQ(none, 0u) << "walking: one foot is always on the ground";
+  const double cycles = nd / c.rate_hz / w.stride_time();
+  EXPECT_NEAR(static_cast<double>(ds_starts), 2.0 * cycles, 3.0);
+  const double bw = w.body().mass * kGravity;
+  EXPECT_GT(peak, 1.0 * bw);
+  EXPECT_LT(peak, 1.3 * bw);
+}
+
+TEST(SimWalker, CentreOfPressureMovesFromHeelToToeDuringStance) {
+  Walker w(exact_config(20.0));
+  Frame f;
+  f.resize_for(w.layout());
+  double prev = -1.0, first = 0.0, last = 0.0;
+  bool in_stance = false, monotonic = true;
+  int stances = 0;
+  while (w.next(f)) {
+    if (w.truth().alpha < 1.0) continue;
+    const double x = f.insoles[0].cop.x();
+    if (f.insoles[0].force > 0.0) {
+      if (!in_stance) {
+        first = x;
+        ++stances;
+      } else if (x < prev - 1e-12) {
+        monotonic = false;
+      }
+      prev = x;
+      last = x;
+      in_stance = true;
+    } else if (in_stance) {
+      in_stance = false;
+      EXPECT_LT(first, 0.0) << "stance starts behind the ankle (heel)";
+      EXPECT_GT(last, 0.12) << "stance ends under the forefoot";
+    }
+  }
+  EXPECT_TRUE(monotonic);
+  EXPECT_GT(stances, 5);
+}
+
+TEST(SimWalker, RootContactPointResidualAccelerationIsSmallAndReported) {
+  for (double speed : {4.0, 6.0}) {
+    WalkConfig c = exact_config(60.0);
+    c.speed_kmh = speed;
+    Walker w(c);
+    Frame f;
+    f.resize_for(w.layout());
+    std::vector<double> single;  // single support only (the other foot in swing)
+    while (w.next(f))
+      if (w.truth().alpha >= 1.0 && (f.insoles[0].force > 0.0) != (f.insoles[1].force > 0.0))
+        single.push_back(w.truth().contact_acc[w.truth().root].norm());
+    const ResidualStats r = w.root_residual();
+    std::sort(single.begin(), single.end());
+    const double single_p95 = single[single.size() * 95 / 100];
+    const std::string tag = std::to_string(static_cast<int>(speed)) + "kmh";
+    RecordProperty("residual_rms_" + tag, std::to_string(r.rms));
+    RecordProperty("residual_p95_" + tag, std::to_string(r.p95));
+    RecordProperty("residual_max_" + tag, std::to_string(r.max));
+    RecordProperty("residual_single_support_p95_" + tag, std::to_string(single_p95));
+    std::printf(
+        "root contact residual at %s: rms %.2f p95 %.2f max %.2f m/s^2; single support "
+        "p95 %.2f m/s^2\n",
+        tag.c_str(), r.rms, r.p95, r.max, single_p95);
+    EXPECT_GT(r.samples, 5000u);
+    EXPECT_LT(single_p95, 1.5) << tag;                // foot roll over the moving COP only
+    EXPECT_LT(r.rms, speed < 5 ? 8.0 : 15.0) << tag;  // dominated by the double-support transfer
+  }
+}
+
+TEST(SimWalker, TreadmillWalkerStaysOnTheBeltAndStanceFootMovesAtBeltSpeed) {
+  WalkConfig c = exact_config(120.0);
+  Walker w(c);
+  Frame f;
+  f.resize_for(w.layout());
+  double xmin = 1e9, xmax = -1e9, zmax = 0.0, belt_err = 0.0;
+  while (w.next(f)) {
+    const Truth& t = w.truth();
+    if (t.alpha < 1.0) continue;
+    xmin = std::min(xmin, t.pelvis.x());
+    xmax = std::max(xmax, t.pelvis.x());
+    zmax = std::max(zmax, std::abs(t.pelvis.z()));
+    if (t.weight[t.root] == 1.0)
+      belt_err = std::max(belt_err, std::abs(t.contact_vel[t.root].x() + c.speed_kmh / 3.6));
+  }
+  EXPECT_LT(xmax - xmin, 0.6);
+  EXPECT_LT(zmax, 0.3);
+  EXPECT_LT(belt_err, 1e-9);
+}
+
+TEST(SimWalker, StairsLoopClimbsThreeStairsTurnsAndComesBack) {
+  WalkConfig c = exact_config(90.0);
+  c.condition = Condition::kStairsLoop;
+  c.speed_kmh = 2.6;
+  Walker w(c);
+  Frame f;
+  f.resize_for(w.layout());
+  double ymin = 1e9, ymax = -1e9;
+  double knee_max = 0.0;
+  Vec3 start_dir = Vec3::Zero();
+  double min_cos = 1.0;
+  while (w.next(f)) {
+    const Truth& t = w.truth();
+    ymin = std::min(ymin, t.pelvis.y());
+    ymax = std::max(ymax, t.pelvis.y());
+    knee_max = std::max(knee_max, f.reference_scalars[3 * kRKnee] * kDeg);
+    const Vec3 fwd = rotate(t.q[kHat], Vec3::UnitX());
+    if (t.alpha >= 1.0 && start_dir.isZero()) start_dir = fwd;
+    if (!start_dir.isZero()) min_cos = std::min(min_cos, fwd.dot(start_dir));
+  }
+  // The pelvis rises by about the landing height (3 rises); the slow vertical pin overshoots.
+  EXPECT_GT(ymax - ymin, 3.0 * c.stair_rise_m - 0.05);
+  EXPECT_LT(ymax - ymin, 3.0 * c.stair_rise_m + 0.2);
+  EXPECT_GT(knee_max, 70.0) << "stair ascent flexes the knee more than level walking";
+  EXPECT_LT(min_cos, -0.9) << "the loop turns the walker round";
+}
+
+TEST(SimWalker, GaitLabFieldBendsTheFieldAtTheFeetMuchMoreThanAtTheTrunk) {
+  WalkConfig c = exact_config(4.0);
+  c.field = FieldKind::kGaitLab;
+  Walker w(c);
+  Frame f;
+  f.resize_for(w.layout());
+  ASSERT_TRUE(w.next(f));
+  WalkConfig h = c;
+  h.field = FieldKind::kHomogeneous;
+  Walker wh(h);
+  Frame fh;
+  fh.resize_for(wh.layout());
+  ASSERT_TRUE(wh.next(fh));
+  auto bend = [&](int s) {
+    const Vec3 a = f.imus[s].mag, b = fh.imus[s].mag;
+    return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)) * kDeg;
+  };
+  EXPECT_GT(bend(kRFoot), 10.0);
+  EXPECT_GT(bend(kLFoot), 10.0);
+  EXPECT_LT(bend(kHat), 3.0);
+
+  // The stairs loop has its own dipole grid under the room.
+  WalkConfig room = c;
+  room.condition = Condition::kStairsLoop;
+  Walker wr(room);
+  Frame fr;
+  fr.resize_for(wr.layout());
+  ASSERT_TRUE(wr.next(fr));
+  const Vec3 a = fr.imus[kRFoot].mag, b = fh.imus[kRFoot].mag;
+  EXPECT_GT(std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)) * kDeg, 3.0);
+}
+
+TEST(SimWalker, SameSeedGivesIdenticalSamplesAndAnotherSeedDiffers) {
+  auto run = [](std::uint64_t seed) {
+    WalkConfig c;
+    c.duration_s = 12.0;
+    c.seed = seed;
+    c.jitter_s = 0.001;
+    Walker w(c);
+    Frame f;
+    f.resize_for(w.layout());
+    std::vector<double> v;
+    while (w.next(f)) {
+      v.push_back(f.t);
+      for (const auto& s : f.imus)
+        for (int i = 0; i < 3; ++i) v.insert(v.end(), {s.gyr(i), s.acc(i), s.mag(i)});
+      for (const auto& s : f.insoles) v.push_back(s.force);
+    }
+    return v;
+  };
+  const auto a = run(7), b = run(7), c = run(8);
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(0, std::memcmp(a.data(), b.data(), a.size() * sizeof(double)));
+  ASSERT_EQ(a.size(), c.size());
+  EXPECT_NE(0, std::memcmp(a.data(), c.data(), a.size() * sizeof(double)));
+}
+
+TEST(SimWalker, SensorErrorsHaveTheConfiguredNoiseLevelAndSaturateAtTheRanges) {
+  WalkConfig c;
+  c.duration_s = 2.5;  // standing still
+  c.imu_errors = default_imu_errors();
+  c.imu_errors.gyr_bias = 0.0;
+  c.imu_errors.gyr_bias_walk = 0.0;
+  Walker w(c);
+  Frame f;
+  f.resize_for(w.layout());
+  double ss = 0.0;
+  std::size_t n = 0;
+  while (w.next(f))
+    for (int i = 0; i < 3; ++i) {
+      ss += f.imus[kHat].gyr(i) * f.imus[kHat].gyr(i);
+      ++n;
+    }
+  EXPECT_NEAR(std::sqrt(ss / static_cast<double>(n)) * kDeg, 0.3, 0.03);
+
+  WalkConfig fast = exact_config(20.0);
+  fast.speed_kmh = 6.0;
+  fast.saturate = true;
+  Walker ws(fast);
+  Frame fs;
+  fs.resize_for(ws.layout());
+  double amax = 0.0;
+  while (ws.next(fs))
+    for (const auto& s : fs.imus) amax = std::max(amax, s.acc.cwiseAbs().maxCoeff());
+  EXPECT_LE(amax, 4.0 * kGravity + 1e-12);
+}
+
+TEST(SimWalker, RecordingDescriptionNamesEverySegmentWithMountingAndJointPoints) {
+  Walker w(exact_config(1.0));
+  const std::string d = w.description_yaml();
+  EXPECT_NE(d.find("kinfuse_recording: 1"), std::string::npos);
+  for (int s = 0; s < kSegmentCount; ++s)
+    EXPECT_NE(d.find(std::string("  ") + segment_name(s) + ":\n"), std::string::npos);
+  EXPECT_NE(d.find("insole: r_insole"), std::string::npos);
+  EXPECT_NE(d.find("origin: r_ankle"), std::string::npos);
+  EXPECT_NE(d.find("imu_height: 0.065"), std::string::npos);
+  EXPECT_NE(d.find("r_hip: ["), std::string::npos);
+  EXPECT_NE(d.find("l_hip: ["), std::string::npos);
+}
+
+}  // namespace
+}  // namespace kinfuse::sim
