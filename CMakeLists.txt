@@ -42,6 +42,9 @@ function(kinfuse_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Werror)
 endfunction()
 
+# The shared recordings and docs (tests and validation read them in place, never copy them).
+set(KINFUSE_SHARED_DIR ${PROJECT_SOURCE_DIR}/../shared CACHE PATH "The shared/ folder beside the checkout")
+
 include(sdk/cmake/KinfusePluginHelpers.cmake)
 
 add_subdirectory(sdk)
@@ -60,3 +63,5 @@ if(KINFUSE_BUILD_BENCHMARKS)
     add_subdirectory(bench)
   endif()
 endif()
+
+include(cmake/KinfuseInstall.cmake)

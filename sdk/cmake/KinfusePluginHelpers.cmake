@@ -2,7 +2,8 @@
 #                    SOURCES <file>...
 #                    [LINK_LIBRARIES <lib>...]
 #                    [OUTPUT_DIRECTORY <dir>]
-#                    [NO_MANIFEST])
+#                    [NO_MANIFEST]
+#                    [TEST])
 #
 # Builds a kinfuse plugin library: a shared module compiled with hidden visibility (only the
 # registry symbol `kinfuse_plugin_library_v1` is exported), linked against the SDK, with the SDK
@@ -11,9 +12,13 @@
 # so the manifest and the factories cannot disagree. The host discovers plugins by reading
 # manifests only; it loads a library when one of its classes is first used.
 #
+# Every plugin target is appended to the global property KINFUSE_PLUGIN_TARGETS (the kinfuse
+# tree installs those and runs the conformance suite on each); TEST marks a plugin that exists
+# for the tests only: it goes to KINFUSE_TEST_PLUGIN_TARGETS instead and is never installed.
+#
 # Works in the kinfuse source tree and, after find_package(kinfuse), in an outside project.
 function(kinfuse_add_plugin target)
-  cmake_parse_arguments(ARG "NO_MANIFEST" "OUTPUT_DIRECTORY" "SOURCES;LINK_LIBRARIES" ${ARGN})
+  cmake_parse_arguments(ARG "NO_MANIFEST;TEST" "OUTPUT_DIRECTORY" "SOURCES;LINK_LIBRARIES" ${ARGN})
   if(NOT ARG_SOURCES)
     message(FATAL_ERROR "kinfuse_add_plugin(${target}): SOURCES is required")
   endif()
@@ -41,8 +46,18 @@ function(kinfuse_add_plugin target)
   endif()
   # Refuse undefined symbols at link time rather than at load time.
   target_link_options(${target} PRIVATE -Wl,--no-undefined)
+  if(ARG_TEST)
+    set_property(GLOBAL APPEND PROPERTY KINFUSE_TEST_PLUGIN_TARGETS ${target})
+  else()
+    set_property(GLOBAL APPEND PROPERTY KINFUSE_PLUGIN_TARGETS ${target})
+  endif()
+  if(ARG_NO_MANIFEST)
+    set_target_properties(${target} PROPERTIES KINFUSE_NO_MANIFEST TRUE)
+  endif()
   if(NOT ARG_NO_MANIFEST)
-    if(TARGET kinfuse-manifest)
+    if(TARGET kinfuse-manifest OR TARGET kinfuse_sdk)
+      # In the kinfuse tree the tool may be defined after the plugins (tools/ comes later):
+      # both the generator expression and the dependency are resolved at generate time.
       set(tool $<TARGET_FILE:kinfuse-manifest>)
       add_dependencies(${target} kinfuse-manifest)
     elseif(TARGET kinfuse::manifest)

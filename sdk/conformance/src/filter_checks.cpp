@@ -1,0 +1,313 @@
+// Conformance checks of the Filter kind (filter.hpp): start-up (eqs 12-13), unit quaternion,
+// time steps, missing measurements, determinism, no allocation in step().
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <sstream>
+
+#include "common.hpp"
+#include "motion.hpp"
+
+namespace kinfuse::conformance {
+namespace {
+
+using internal::catch_all;
+using internal::Caught;
+using internal::describe;
+using internal::make_motion;
+using internal::MotionOptions;
+using internal::still_at;
+using internal::tilt_error;
+
+constexpr double kDeg = M_PI / 180.0;
+
+std::shared_ptr<Filter> make(const Subject<Filter>& s) {
+  return s.factory(internal::check_params(s.manifest, s.parameters, s.base_params));
+}
+
+/// Runs `f` over the motion from its still start; returns false (after a failure) on the first
+/// non-finite estimate.
+bool run_motion(Filter& f, const internal::Motion& m) {
+  f.initialise(still_at(m.q0));
+  for (std::size_t i = 0; i < m.inputs.size(); ++i) {
+    const SegmentEstimate& e = f.step(m.inputs[i]);
+    if (!internal::finite(e.q)) {
+      ADD_FAILURE() << "the quaternion became non-finite at step " << i;
+      return false;
+    }
+  }
+  return true;
+}
+
+void check_startup(const Subject<Filter>& s) {
+  std::mt19937 rng(7);
+  for (int trial = 0; trial < 6; ++trial) {
+    const Quat q_true = internal::random_orientation(rng);
+    const StillPeriod still = still_at(q_true);
+    auto f = make(s);
+    f->initialise(still);
+    const Quat q = f->estimate().q.normalized();
+    const Vec3 up = rotate(q, still.acc.normalized());
+    EXPECT_LT((up - Vec3::UnitY()).norm(), 0.01)
+        << "after start-up q maps the still accelerometer mean to [" << up.transpose()
+        << "], not to +Y (eq 13)";
+    if (f->uses_magnetometer()) {
+      const Vec3 b = rotate(q, still.mag);
+      EXPECT_LT(std::abs(b.z()), 0.01 * b.norm())
+          << "after start-up the field q S_B(0) has a Z component " << b.z()
+          << " (it must lie in the Earth X-Y plane, eq 13)";
+      EXPECT_GT(b.x(), 0.0) << "after start-up the field points to -X";
+      const Vec3 be = f->earth_field();
+      EXPECT_LT((be - b).norm(), 0.01 * b.norm())
+          << "earth_field() [" << be.transpose() << "] is not q(0) S_B(0) q(0)* (eq 12)";
+      EXPECT_LT(angle_between(q, q_true), 0.01)
+          << "with gravity and field the start-up orientation is fully determined";
+    }
+    if (::testing::Test::HasFailure()) return;
+  }
+  // An imposed start-up orientation (StillPeriod::q0) is taken as it is.
+  const Quat q_true = internal::random_orientation(rng);
+  StillPeriod still = still_at(q_true);
+  still.q0 = q_true;
+  auto f = make(s);
+  f->initialise(still);
+  EXPECT_LT(angle_between(f->estimate().q.normalized(), q_true), 0.01)
+      << "initialise() with StillPeriod::q0 set does not start at q0";
+}
+
+void check_unit(const Subject<Filter>& s) {
+  MotionOptions o;
+  o.steps = 20000;
+  o.rate_amplitude = 3.0;
+  o.gyr_noise = 0.01;
+  o.acc_noise = 0.05;
+  o.mag_noise = 0.5;
+  o.seed = 11;
+  const internal::Motion m = make_motion(o);
+  auto f = make(s);
+  f->initialise(still_at(m.q0));
+  double worst = std::abs(f->estimate().q.norm() - 1.0);
+  std::size_t worst_step = 0;
+  for (std::size_t i = 0; i < m.inputs.size(); ++i) {
+    const double err = std::abs(f->step(m.inputs[i]).q.norm() - 1.0);
+    if (!(err <= worst)) {
+      worst = err;
+      worst_step = i;
+    }
+  }
+  EXPECT_LT(worst, 1e-6) << "|q| - 1 reaches " << worst << " at step " << worst_step << " of "
+                         << m.inputs.size() << " (200 s of random motion)";
+}
+
+void check_covariance(const Subject<Filter>& s) {
+  MotionOptions o;
+  o.steps = 5000;
+  o.gyr_noise = 0.01;
+  o.acc_noise = 0.05;
+  o.seed = 12;
+  const internal::Motion m = make_motion(o);
+  auto f = make(s);
+  ASSERT_TRUE(run_motion(*f, m));
+  const auto P = f->covariance();
+  ASSERT_EQ(P.rows(), P.cols()) << "the covariance is not square";
+  if (P.size() == 0) return;  // a filter without a covariance (e.g. a complementary filter)
+  ASSERT_TRUE(P.allFinite()) << "the covariance has non-finite entries after 5000 steps";
+  const double scale = std::max(1.0, P.cwiseAbs().maxCoeff());
+  EXPECT_LE((P - P.transpose()).cwiseAbs().maxCoeff(), 1e-9 * scale)
+      << "the covariance is not symmetric";
+  EXPECT_GE(P.diagonal().minCoeff(), -1e-12 * scale) << "negative variance on the diagonal";
+}
+
+void check_time_steps(const Subject<Filter>& s) {
+  MotionOptions o;
+  o.steps = 5000;
+  o.dt_min = 0.001;
+  o.dt_max = 0.04;
+  o.rate_amplitude = 1.0;
+  o.seed = 13;
+  const internal::Motion m = make_motion(o);
+  auto f = make(s);
+  ASSERT_TRUE(run_motion(*f, m));
+  const double err = tilt_error(f->estimate().q, m.truth.back());
+  EXPECT_LT(err, 10.0 * kDeg) << "with time steps between 1 and 40 ms the tilt error reaches "
+                              << err / kDeg << " deg over " << o.steps << " steps";
+  // A time step that is not positive and finite does nothing and is flagged.
+  const Quat before = f->estimate().q;
+  const double inf = std::numeric_limits<double>::infinity();
+  for (double bad : {0.0, -0.01, std::nan(""), inf}) {
+    FilterInput in = m.inputs.back();
+    in.dt = bad;
+    const SegmentEstimate& e = f->step(in);
+    EXPECT_TRUE(e.diagnostics.flags & kBadTimeStep) << "dt = " << bad << " is not flagged";
+    EXPECT_TRUE(e.q.coeffs() == before.coeffs())
+        << "dt = " << bad << " changed the orientation (the step must do nothing)";
+  }
+}
+
+void check_missing(const Subject<Filter>& s) {
+  MotionOptions o;
+  o.steps = 900;
+  o.seed = 14;
+  const internal::Motion m = make_motion(o);
+  auto f = make(s);
+  f->initialise(still_at(m.q0));
+  const Vec3 nan3 = Vec3::Constant(kMissing);
+  const Vec3 inf3(INFINITY, 0.0, 0.0);
+  for (std::size_t i = 0; i < m.inputs.size(); ++i) {
+    FilterInput in = m.inputs[i];
+    std::uint32_t expect = 0;
+    std::string what = "a good sample";
+    if (i >= 300 && i < 600) {
+      switch (i % 6) {
+        case 0:
+          in.gyr = nan3, expect = kGyrMissing, what = "a NaN gyroscope sample";
+          break;
+        case 1:
+          in.acc = nan3, expect = kAccMissing, what = "a NaN accelerometer sample";
+          break;
+        case 2:
+          in.mag = nan3, what = "a NaN magnetometer sample";
+          expect = f->uses_magnetometer() ? std::uint32_t{kMagMissing} : 0u;
+          break;
+        case 3:
+          in.gyr.y() = kMissing, expect = kGyrMissing, what = "one NaN gyroscope axis";
+          break;
+        case 4:
+          in.acc = inf3, expect = kAccMissing, what = "an infinite accelerometer sample";
+          break;
+        default:
+          in.gyr = in.acc = in.mag = nan3, expect = kGyrMissing | kAccMissing;
+          what = "an all-NaN sample";
+          break;
+      }
+    }
+    const SegmentEstimate& e = f->step(in);
+    if (!internal::finite(e.q) || !e.omega.allFinite()) {
+      ADD_FAILURE() << what << " at step " << i << " made the state non-finite";
+      return;
+    }
+    if ((e.diagnostics.flags & expect) != expect) {
+      ADD_FAILURE() << what << " at step " << i << " is not flagged (flags " << e.diagnostics.flags
+                    << ", expected bits " << expect << ")";
+      return;
+    }
+  }
+  ASSERT_TRUE(f->covariance().allFinite()) << "missing samples made the covariance non-finite";
+  const double err = tilt_error(f->estimate().q, m.truth.back());
+  EXPECT_LT(err, 10.0 * kDeg) << "300 steps after the missing samples the tilt error is "
+                              << err / kDeg << " deg";
+}
+
+/// Runs the motion and records every estimate.
+std::vector<SegmentEstimate> record(Filter& f, const internal::Motion& m) {
+  std::vector<SegmentEstimate> out;
+  out.reserve(m.inputs.size());
+  f.initialise(still_at(m.q0));
+  for (const FilterInput& in : m.inputs) out.push_back(f.step(in));
+  return out;
+}
+
+bool same(const SegmentEstimate& a, const SegmentEstimate& b) {
+  return a.q.coeffs() == b.q.coeffs() && a.omega == b.omega && a.omega_dot == b.omega_dot;
+}
+
+void check_determinism(const Subject<Filter>& s) {
+  MotionOptions o;
+  o.steps = 2000;
+  o.gyr_noise = 0.02;
+  o.acc_noise = 0.1;
+  o.mag_noise = 1.0;
+  o.seed = 15;
+  internal::Motion m = make_motion(o);
+  for (std::size_t i = 100; i < m.inputs.size(); i += 97) m.inputs[i].acc.x() = kMissing;
+  auto a = make(s);
+  auto b = make(s);
+  const auto ra = record(*a, m);
+  const auto rb = record(*b, m);
+  for (std::size_t i = 0; i < ra.size(); ++i) {
+    if (!same(ra[i], rb[i])) {
+      ADD_FAILURE() << "two instances given the same input differ at step " << i;
+      return;
+    }
+  }
+  // initialise() again restarts the filter: the same input gives the same output once more.
+  const auto again = record(*a, m);
+  for (std::size_t i = 0; i < ra.size(); ++i) {
+    if (!same(ra[i], again[i])) {
+      ADD_FAILURE() << "after a second initialise() the same input gives another output at step "
+                    << i << " (initialise must restart the filter)";
+      return;
+    }
+  }
+}
+
+void check_no_allocation(const Subject<Filter>& s) {
+  if (!internal::allocation_counting_ready()) return;
+  MotionOptions o;
+  o.steps = 1200;
+  o.gyr_noise = 0.01;
+  o.seed = 16;
+  internal::Motion m = make_motion(o);
+  for (std::size_t i = 300; i < m.inputs.size(); i += 50) m.inputs[i].gyr.x() = kMissing;
+  for (std::size_t i = 325; i < m.inputs.size(); i += 50) m.inputs[i].acc.z() = kMissing;
+  m.inputs[400].dt = 0.0;
+  auto f = make(s);
+  f->initialise(still_at(m.q0));
+  for (std::size_t i = 0; i < 10; ++i) f->step(m.inputs[i]);
+  const std::uint64_t before = internal::allocations_now();
+  double sum = 0.0;
+  for (std::size_t i = 10; i < m.inputs.size(); ++i) {
+    const double w = f->step(m.inputs[i]).q.w();
+    sum += w + f->estimate().omega.x() + f->covariance().sum();
+  }
+  const std::uint64_t count = internal::allocations_now() - before;
+  EXPECT_EQ(count, 0u) << count << " heap allocations in " << m.inputs.size() - 10
+                       << " calls of step() (none allowed)";
+  EXPECT_TRUE(std::isfinite(sum)) << "non-finite estimates during the allocation check";
+}
+
+void check_errors(const Subject<Filter>& s) {
+  internal::check_factory_errors(s);
+  auto f = make(s);
+  FilterInput in;
+  in.gyr = Vec3::Zero();
+  in.acc = Vec3(0.0, kGravity, 0.0);
+  const Caught early = catch_all([&] { (void)f->step(in); });
+  EXPECT_NE(early.type.find("UsageError"), std::string::npos)
+      << "step() before initialise() " << describe(early) << " instead of a kinfuse::UsageError";
+  StillPeriod bad;
+  const Caught no_acc = catch_all([&] { f->initialise(bad); });
+  EXPECT_NE(no_acc.type.find("DataError"), std::string::npos)
+      << "initialise() with no finite accelerometer mean " << describe(no_acc)
+      << " instead of a kinfuse::DataError";
+  EXPECT_FALSE(no_acc.message.empty() && no_acc.outcome == Caught::Outcome::kSdkError)
+      << "a kinfuse error without a message";
+}
+
+}  // namespace
+
+void register_checks(const Subject<Filter>& subject) {
+  internal::register_common_checks<Filter>(subject, [](const std::shared_ptr<Filter>& f) {
+    f->initialise(still_at(Quat::Identity()));
+    FilterInput in;
+    in.gyr = Vec3(0.1, 0.2, 0.3);
+    in.acc = Vec3(0.0, kGravity, 0.0);
+    in.mag = internal::check_earth_field();
+    for (int i = 0; i < 5; ++i) f->step(in);
+  });
+  const auto s = std::make_shared<const Subject<Filter>>(subject);
+  const std::string suite = internal::suite_of(s->manifest);
+  auto add = [&](const char* name, void (*check)(const Subject<Filter>&)) {
+    detail::register_check(suite, name, [s, check] { check(*s); });
+  };
+  add("errors_are_sdk_errors_with_messages", check_errors);
+  add("startup_consistent_with_gravity_and_field", check_startup);
+  add("quaternion_stays_unit", check_unit);
+  add("covariance_stays_symmetric_and_finite", check_covariance);
+  add("varying_time_steps_handled", check_time_steps);
+  add("missing_measurements_do_not_poison_state", check_missing);
+  add("same_input_gives_same_output", check_determinism);
+  add("no_heap_allocation_in_step", check_no_allocation);
+}
+
+}  // namespace kinfuse::conformance

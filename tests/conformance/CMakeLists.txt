@@ -1,0 +1,80 @@
+# Tests of the conformance suite (sdk/conformance) and of `kinfuse conformance`:
+#  - the suite in-process on broken classes of the other kinds (self_test.cpp);
+#  - test plugins (never installed): correct ones the suite must pass, and a broken filter whose
+#    three defects the suite must name, exactly;
+#  - `kinfuse conformance` on every in-tree plugin library known at configure time;
+#  - the worked example (examples/csv_plugin) built in-tree and checked;
+#  - the install path: .ci/example.sh (label `install`).
+set(test_plugin_dir ${CMAKE_CURRENT_BINARY_DIR}/plugins)
+
+kinfuse_add_plugin(kinfuse_conformance_test_good TEST
+  SOURCES plugins/test_plugins.cpp OUTPUT_DIRECTORY ${test_plugin_dir})
+kinfuse_add_plugin(kinfuse_conformance_test_broken TEST
+  SOURCES plugins/test_plugins.cpp OUTPUT_DIRECTORY ${test_plugin_dir})
+target_compile_definitions(kinfuse_conformance_test_broken PRIVATE KINFUSE_CONFORMANCE_TEST_BROKEN)
+
+# The example's driver, built from its sources in this tree (its own CMakeLists is for outside
+# builds against an installed kinfuse).
+set(example_dir ${PROJECT_SOURCE_DIR}/examples/csv_plugin)
+kinfuse_add_plugin(kinfuse_conformance_test_example TEST
+  SOURCES ${example_dir}/src/milli_csv_driver.cpp OUTPUT_DIRECTORY ${test_plugin_dir})
+
+# The suite in-process (the way a plugin author's own test program uses it): broken policy,
+# segment model and driver classes must fail exactly the checks they break.
+add_executable(conformance_self_test self_test.cpp)
+target_link_libraries(conformance_self_test PRIVATE kinfuse_conformance_allocation_hooks)
+kinfuse_warnings(conformance_self_test)
+add_test(NAME conformance_suite_names_broken_policy_model_and_driver_checks
+  COMMAND conformance_self_test)
+set_tests_properties(conformance_suite_names_broken_policy_model_and_driver_checks PROPERTIES
+  LABELS conformance TIMEOUT 120)
+
+set(check_script ${CMAKE_CURRENT_SOURCE_DIR}/expect_checks.cmake)
+function(kinfuse_conformance_test name library)
+  cmake_parse_arguments(ARG "" "" "ARGS;EXPECT_FAIL" ${ARGN})
+  add_test(NAME ${name}
+    COMMAND ${CMAKE_COMMAND}
+      -DKINFUSE=$<TARGET_FILE:kinfuse> -DLIBRARY=${library}
+      "-DARGS=${ARG_ARGS}" "-DEXPECT_FAIL=${ARG_EXPECT_FAIL}"
+      -P ${check_script})
+  set_tests_properties(${name} PROPERTIES LABELS conformance TIMEOUT 300)
+endfunction()
+
+kinfuse_conformance_test(conformance_passes_correct_test_plugins
+  $<TARGET_FILE:kinfuse_conformance_test_good>)
+kinfuse_conformance_test(conformance_names_exactly_the_broken_filter_checks
+  $<TARGET_FILE:kinfuse_conformance_test_broken>
+  EXPECT_FAIL "filter/conformance_broken_filter: parameters declared with defaults units ranges"
+              "filter/conformance_broken_filter: quaternion stays unit"
+              "filter/conformance_broken_filter: no heap allocation in step")
+kinfuse_conformance_test(conformance_passes_example_csv_driver
+  $<TARGET_FILE:kinfuse_conformance_test_example>
+  ARGS --good ${example_dir}/data/walk_good.csv --malformed ${example_dir}/data/walk_malformed.csv)
+
+# Every in-tree plugin library. Drivers that read files get the sample recordings of data/;
+# required parameters get values (`plugin.key=value` applies to that plugin only); the simulator
+# makes a short walk.
+set(data ${CMAKE_CURRENT_SOURCE_DIR}/data)
+set(KINFUSE_CONFORMANCE_ARGS_kinfuse_csv_driver
+  --good ${data}/recording_good.csv --malformed ${data}/recording_malformed.csv)
+set(KINFUSE_CONFORMANCE_ARGS_kinfuse_simulate --set minutes=0.1 --set still_s=1)
+set(KINFUSE_CONFORMANCE_ARGS_kinfuse_segments
+  --set "points={hip: [0.01, 0.21, -0.02], knee: [-0.02, -0.19, 0.03]}"
+  --set foot.imu_height=0.07 --set foot.origin=hip --set pivot.pivot=hip)
+set(KINFUSE_CONFORMANCE_ARGS_kinfuse_switching --set fixed.root=r_foot)
+# `fixed` keeps one root whatever the loads (for chains without feet): by design it does not
+# follow the loaded foot. Every other check must pass for it.
+set(KINFUSE_CONFORMANCE_EXPECT_FAIL_kinfuse_switching
+  "switching_policy/fixed: names a loaded foot when one is loaded")
+get_property(plugin_targets GLOBAL PROPERTY KINFUSE_PLUGIN_TARGETS)
+foreach(t IN LISTS plugin_targets)
+  kinfuse_conformance_test(conformance_${t} $<TARGET_FILE:${t}>
+    ARGS ${KINFUSE_CONFORMANCE_ARGS_${t}} EXPECT_FAIL ${KINFUSE_CONFORMANCE_EXPECT_FAIL_${t}})
+endforeach()
+
+# The CI path of the worked example: install into a temporary prefix, build the example against
+# it outside the tree, run `kinfuse conformance` from the installed prefix.
+add_test(NAME example_installed_sdk_builds_and_conforms
+  COMMAND ${PROJECT_SOURCE_DIR}/.ci/example.sh ${PROJECT_BINARY_DIR})
+set_tests_properties(example_installed_sdk_builds_and_conforms PROPERTIES
+  LABELS install TIMEOUT 900 RUN_SERIAL TRUE)
