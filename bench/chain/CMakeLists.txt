@@ -1,0 +1,13 @@
+# Time per full 7-segment chain step (configs/lower_body_7.yaml: 7 model_ekf filters, foot and
+# rigid models, toe_off switching, propagation).
+add_executable(bench_chain chain_bench.cpp)
+target_link_libraries(bench_chain PRIVATE kinfuse_core benchmark::benchmark)
+target_compile_definitions(bench_chain PRIVATE
+  KINFUSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  KINFUSE_PLUGIN_OUTPUT_DIR="${KINFUSE_PLUGIN_OUTPUT_DIR}")
+foreach(t IN ITEMS kinfuse_filters kinfuse_segments kinfuse_switching)
+  if(TARGET ${t})
+    add_dependencies(bench_chain ${t})
+  endif()
+endforeach()
+kinfuse_warnings(bench_chain)

@@ -1,0 +1,32 @@
+# One free segment (a single rigid body): the RepoIMU T-stick (IMU source `stick`) or the BROAD
+# recordings (IMU source `imu`). The IMU source is not fixed here: give it per run, e.g.
+#   kinfuse run --config configs/single_segment.yaml --set body.imu=stick ...
+# or in <trial>_description.yaml: `segments: {body: {imu: stick}}`.
+# The segment is a free base (no contact point): its filter runs without a1 (a1_known = false),
+# which for model_ekf means the accelerometer is taken as gravity plus noise
+# (filter_params.free_base_acc_noise).
+kinfuse_topology: 1          # schema version (required, 1)
+name: single_segment
+description: "One free rigid body with one IMU"
+plugin_paths: []             # extra plugin directories (default: none)
+
+startup:
+  still_seconds: 1.0         # initial still period averaged for eqs 12-13, s (default 1.0)
+  heading: per_segment       # per_segment | common; identical for one segment (default per_segment)
+
+switching:
+  policy: fixed              # the only segment is always the root
+  params: {root: body}       # fixed: the root's segment name (required)
+
+segments:
+  - name: body               # segment name
+    # imu: stick             # IMU source: required, given per run (see above)
+    root: true               # the root (a free base: rigid has no contact point)
+    model: rigid             # SegmentModel plugin
+    model_params:
+      q_si: [1, 0, 0, 0]     # IMU -> segment quaternion w x y z: segment frame = IMU frame
+      points: {imu_centre: [0.0, 0.0, 0.0]}   # one named point (rigid requires one), m
+    filter: model_ekf        # Filter plugin
+    filter_params: {}        # its parameters (defaults: `kinfuse plugins show model_ekf`)
+
+joints: []                   # none

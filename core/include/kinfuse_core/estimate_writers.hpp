@@ -1,0 +1,118 @@
+// Writers of a run's estimates (docs/data-format.md, "What the project writes"):
+//  * `PREFIX_estimates.csv` — wide CSV: `t_s`, per segment `<segment>_est_q{w,x,y,z}`, per joint
+//    `<joint>_est_angle_{flex,add,rot}_deg`, `root`, `no_load` (0/1), per segment
+//    `<segment>_est_innovation` and `<segment>_est_cov_trace`;
+//  * `PREFIX.mot` — joint angles, OpenSim motion file version 1, tab separated, inDegrees=yes,
+//    columns `time` and `<joint>_{flex,add,rot}`;
+//  * `PREFIX.sto` — orientations, OpenSim storage version 3, DataType=Quaternion, one column per
+//    segment, each cell `w,x,y,z` (segment frame to the estimator's Earth frame).
+// Each writer writes to a temporary file beside its target and renames it onto the target only
+// in finish(); a run that fails (or a writer destroyed without finish()) removes its temporary
+// files, so no partial output is ever left.
+#pragma once
+
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "kinfuse_core/chain.hpp"
+
+namespace kinfuse::core {
+
+/// A file written under a temporary name and renamed onto `target` on commit().
+class AtomicFile {
+ public:
+  /// Creates `<target>.tmp-<pid>-<n>` in the target's directory; throws DataError naming the
+  /// path if it cannot.
+  explicit AtomicFile(std::filesystem::path target);
+  /// Removes the temporary file unless committed.
+  ~AtomicFile();
+  AtomicFile(const AtomicFile&) = delete;
+  AtomicFile& operator=(const AtomicFile&) = delete;
+
+  /// The open stream (buffered C stdio).
+  std::FILE* stream() { return file_; }
+  /// Flushes, closes and renames onto the target; throws DataError on any I/O failure.
+  void commit();
+  /// Closes and removes the temporary file (idempotent).
+  void discard();
+  /// The final path.
+  const std::filesystem::path& target() const { return target_; }
+  /// The temporary path.
+  const std::filesystem::path& temporary() const { return temp_; }
+
+ private:
+  std::filesystem::path target_, temp_;
+  std::FILE* file_ = nullptr;
+  bool committed_ = false;
+};
+
+/// Writes `PREFIX_estimates.csv`.
+class EstimateCsvWriter : public OutputSink {
+ public:
+  explicit EstimateCsvWriter(std::filesystem::path path);
+  void begin(const Chain& chain) override;
+  void write(const ChainOutput& output) override;
+  void finish() override;
+  /// Header columns for a chain (for tests and readers).
+  static std::vector<std::string> columns(const Chain& chain);
+
+ private:
+  AtomicFile file_;
+  const Chain* chain_ = nullptr;
+};
+
+/// Writes `PREFIX.mot` (joint angles in degrees, OpenSim v1). The row count goes in the header,
+/// so rows are spooled to a second temporary file and joined in finish().
+class MotWriter : public OutputSink {
+ public:
+  explicit MotWriter(std::filesystem::path path);
+  void begin(const Chain& chain) override;
+  void write(const ChainOutput& output) override;
+  void finish() override;
+
+ private:
+  std::filesystem::path path_;
+  AtomicFile body_;
+  std::vector<std::string> columns_;
+  std::size_t rows_ = 0;
+};
+
+/// Writes `PREFIX.sto` (orientations as quaternions, OpenSim v3, DataType=Quaternion). The data
+/// rate (mean rate of the run) goes in the header, so rows are spooled as for MotWriter.
+class StoWriter : public OutputSink {
+ public:
+  explicit StoWriter(std::filesystem::path path);
+  void begin(const Chain& chain) override;
+  void write(const ChainOutput& output) override;
+  void finish() override;
+
+ private:
+  std::filesystem::path path_;
+  AtomicFile body_;
+  std::vector<std::string> columns_;
+  std::size_t rows_ = 0;
+  double t_first_ = 0.0, t_last_ = 0.0;
+};
+
+/// The three writers of `kinfuse run --out PREFIX` as one sink:
+/// PREFIX_estimates.csv, PREFIX.mot, PREFIX.sto. All three are committed only in finish().
+class EstimateOutputs : public OutputSink {
+ public:
+  explicit EstimateOutputs(const std::string& prefix);
+  void begin(const Chain& chain) override;
+  void write(const ChainOutput& output) override;
+  void finish() override;
+  /// The three target paths: PREFIX_estimates.csv, PREFIX.mot, PREFIX.sto.
+  std::vector<std::filesystem::path> paths() const;
+
+ private:
+  std::string prefix_;
+  EstimateCsvWriter csv_;
+  MotWriter mot_;
+  StoWriter sto_;
+};
+
+}  // namespace kinfuse::core

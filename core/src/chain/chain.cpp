@@ -1,0 +1,479 @@
+// The kinematic-chain engine (chain.hpp): build, start-up, one time step.
+#include "kinfuse_core/chain.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "kinfuse/errors.hpp"
+#include "kinfuse/kinematics.hpp"
+
+namespace kinfuse::core {
+namespace {
+
+std::string where_of(const std::string& where) {
+  return where.empty() ? "" : " (" + where + ")";
+}
+
+/// One entry of a precomputed walk: segment `segment` is entered from `parent` through the joint
+/// whose centre is point `entry` of this segment's model and point `parent_exit` of the parent's.
+struct WalkStep {
+  int segment = 0;
+  int parent = -1;       ///< -1 for the root
+  int entry = kNoPoint;  ///< own point index of the entry joint (root: kContactPoint/kNoPoint)
+  int parent_exit = kNoPoint;  ///< parent's point index of the same joint
+};
+
+/// One segment's runtime parts.
+struct SegmentRuntime {
+  std::shared_ptr<SegmentModel> model;
+  std::shared_ptr<Filter> filter;
+  Quat q_si = Quat::Identity();
+  int imu = -1;     ///< index into Frame::imus
+  int insole = -1;  ///< index into Frame::insoles, -1 if none
+};
+
+/// The joint's point index in each of its two segments.
+struct JointRuntime {
+  int proximal = 0, distal = 0;              ///< segment indices
+  int proximal_point = 0, distal_point = 0;  ///< point indices in the two models
+  ClinicalSigns signs;
+};
+
+int index_of(const std::vector<std::string>& v, const std::string& name) {
+  const auto it = std::find(v.begin(), v.end(), name);
+  return it == v.end() ? -1 : static_cast<int>(it - v.begin());
+}
+
+std::string point_list(const SegmentModel& m) {
+  std::string s;
+  for (std::size_t i = 0; i < m.point_count(); ++i) {
+    s += (s.empty() ? "" : ", ") + std::string(m.point_name(i));
+  }
+  return s.empty() ? std::string("none") : s;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// StillAccumulator
+
+StillAccumulator::StillAccumulator(std::vector<int> imu_index, std::vector<Quat> q_si)
+    : imu_index_(std::move(imu_index)), q_si_(std::move(q_si)), sums_(imu_index_.size()) {}
+
+void StillAccumulator::add(const Frame& frame) {
+  for (std::size_t s = 0; s < imu_index_.size(); ++s) {
+    const ImuSample& imu = frame.imus[static_cast<std::size_t>(imu_index_[s])];
+    Sums& sum = sums_[s];
+    // eqs 3-5: IMU frame -> segment frame
+    if (all_finite(imu.acc)) {
+      sum.acc += rotate(q_si_[s], imu.acc);
+      ++sum.n_acc;
+    }
+    if (all_finite(imu.mag)) {
+      sum.mag += rotate(q_si_[s], imu.mag);
+      ++sum.n_mag;
+    }
+    if (all_finite(imu.gyr)) {
+      sum.gyr += rotate(q_si_[s], imu.gyr);
+      ++sum.n_gyr;
+    }
+  }
+  if (frames_ == 0) t_first_ = frame.t;
+  t_last_ = frame.t;
+  ++frames_;
+}
+
+double StillAccumulator::mean_dt() const {
+  if (frames_ < 2) return kMissing;
+  return (t_last_ - t_first_) / static_cast<double>(frames_ - 1);
+}
+
+std::vector<StillPeriod> StillAccumulator::result() const {
+  std::vector<StillPeriod> out(sums_.size());
+  for (std::size_t s = 0; s < sums_.size(); ++s) {
+    const Sums& sum = sums_[s];
+    if (sum.n_acc > 0) out[s].acc = sum.acc / sum.n_acc;
+    if (sum.n_mag > 0) out[s].mag = sum.mag / sum.n_mag;
+    if (sum.n_gyr > 0) out[s].gyr = sum.gyr / sum.n_gyr;
+    out[s].duration = frames_ > 1 ? t_last_ - t_first_ : 0.0;
+  }
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Chain
+
+struct Chain::Impl {
+  Topology topology;
+  std::vector<SegmentRuntime> segments;
+  std::vector<JointRuntime> joints;
+  std::vector<std::size_t> candidates;       ///< segment index of each root candidate
+  std::vector<std::vector<WalkStep>> walks;  ///< one per candidate
+  std::shared_ptr<SwitchingPolicy> policy;
+  std::vector<double> loads;  ///< per candidate, refilled each step
+  ChainOutput out;
+  bool initialised = false;
+  double t_previous = kMissing;
+  int last_root = -1;
+
+  void build_plugins(PluginLoader& loader, const RecordingLayout& layout);
+  void build_joints();
+  void build_walks();
+  void step_segment(const WalkStep& w, const Frame& frame, double dt);
+};
+
+void Chain::Impl::build_plugins(PluginLoader& loader, const RecordingLayout& layout) {
+  segments.resize(topology.segments.size());
+  for (std::size_t s = 0; s < topology.segments.size(); ++s) {
+    const SegmentSpec& spec = topology.segments[s];
+    SegmentRuntime& rt = segments[s];
+    const std::string at = where_of(spec.where);
+    rt.model = loader.create<SegmentModel>(spec.model, spec.model_params,
+                                           "model " + spec.model + " of segment " + spec.name + at);
+    rt.filter = loader.create<Filter>(spec.filter, spec.filter_params,
+                                      "filter " + spec.filter + " of segment " + spec.name + at);
+    rt.q_si = rt.model->imu_to_segment().normalized();
+    rt.imu = index_of(layout.imu_sources, spec.imu);
+    rt.insole = spec.insole.empty() ? -1 : index_of(layout.insole_sources, spec.insole);
+  }
+  for (std::size_t s = 0; s < topology.segments.size(); ++s) {
+    if (topology.segments[s].root) candidates.push_back(s);
+  }
+  std::vector<std::string> names;
+  for (std::size_t c : candidates) names.push_back(topology.segments[c].name);
+  policy = loader.create<SwitchingPolicy>(
+      topology.switching.policy, topology.switching.params,
+      "switching policy " + topology.switching.policy + where_of(topology.switching.where));
+  policy->configure(names, topology.body_weight_n());
+  loads.assign(candidates.size(), kMissing);
+}
+
+void Chain::Impl::build_joints() {
+  for (const JointSpec& j : topology.joints) {
+    JointRuntime jr;
+    jr.proximal = topology.find_segment(j.proximal);
+    jr.distal = topology.find_segment(j.distal);
+    jr.signs = clinical_signs(j.angles);
+    for (int end = 0; end < 2; ++end) {
+      const int s = end == 0 ? jr.proximal : jr.distal;
+      const SegmentSpec& spec = topology.segments[static_cast<std::size_t>(s)];
+      const SegmentModel& m = *segments[static_cast<std::size_t>(s)].model;
+      const int p = m.find_point(j.name);
+      if (p < 0) {
+        throw DataError(
+            "joint '" + j.name + "'" + where_of(j.where) + ": segment '" + spec.name + "'" +
+            where_of(spec.where) + " (model " + spec.model + ") has no point named '" + j.name +
+            "': give its joint centre in model_params.points (points there: " + point_list(m) +
+            ")");
+      }
+      (end == 0 ? jr.proximal_point : jr.distal_point) = p;
+    }
+    joints.push_back(jr);
+  }
+}
+
+void Chain::Impl::build_walks() {
+  // Breadth-first from each candidate over the joint graph (a forest, check_topology()).
+  const std::size_t n = segments.size();
+  for (std::size_t c = 0; c < candidates.size(); ++c) {
+    std::vector<WalkStep> walk;
+    std::vector<bool> seen(n, false);
+    WalkStep root;
+    root.segment = static_cast<int>(candidates[c]);
+    root.entry = segments[candidates[c]].model->has_contact() ? kContactPoint : kNoPoint;
+    walk.push_back(root);
+    seen[candidates[c]] = true;
+    for (std::size_t k = 0; k < walk.size(); ++k) {
+      const int cur = walk[k].segment;
+      for (const JointRuntime& j : joints) {
+        int next = -1, own_point = 0, parent_point = 0;
+        if (j.proximal == cur) {
+          next = j.distal;
+          own_point = j.distal_point;
+          parent_point = j.proximal_point;
+        } else if (j.distal == cur) {
+          next = j.proximal;
+          own_point = j.proximal_point;
+          parent_point = j.distal_point;
+        }
+        if (next < 0 || seen[static_cast<std::size_t>(next)]) continue;
+        seen[static_cast<std::size_t>(next)] = true;
+        WalkStep w;
+        w.segment = next;
+        w.parent = cur;
+        w.entry = own_point;
+        w.parent_exit = parent_point;
+        walk.push_back(w);
+      }
+    }
+    walks.push_back(std::move(walk));
+  }
+}
+
+void Chain::Impl::step_segment(const WalkStep& w, const Frame& frame, double dt) {
+  const std::size_t s = static_cast<std::size_t>(w.segment);
+  SegmentRuntime& rt = segments[s];
+  const ImuSample& imu = frame.imus[static_cast<std::size_t>(rt.imu)];
+  const InsoleSample* insole =
+      rt.insole >= 0 ? &frame.insoles[static_cast<std::size_t>(rt.insole)] : nullptr;
+  FilterInput in;
+  in.dt = dt;
+  // eqs 3-5: IMU frame -> segment frame (NaN stays NaN: the filter rejects it)
+  in.gyr = rotate(rt.q_si, imu.gyr);
+  in.acc = rotate(rt.q_si, imu.acc);
+  in.mag = rotate(rt.q_si, imu.mag);
+  if (w.parent < 0) {
+    if (w.entry == kContactPoint) {
+      in.a1_earth = Vec3::Zero();  // eq 27: the contact point does not accelerate
+      in.a1_known = true;
+      in.r1 = rt.model->lever_arms(kContactPoint, kNoPoint, insole).r1;  // eq 28
+    } else {
+      in.a1_earth = Vec3::Zero();  // free base: unknown entry acceleration
+      in.a1_known = false;
+      in.r1 = Vec3::Zero();
+    }
+  } else {
+    const std::size_t p = static_cast<std::size_t>(w.parent);
+    const SegmentRuntime& prt = segments[p];
+    const InsoleSample* pins =
+        prt.insole >= 0 ? &frame.insoles[static_cast<std::size_t>(prt.insole)] : nullptr;
+    const SegmentEstimate& pe = out.segments[p];
+    const Vec3 r2 = prt.model->lever_arms(kNoPoint, w.parent_exit, pins).r2;
+    // eqs 8-9: the parent's exit joint acceleration in Earth; eq 10: it is this segment's a1
+    in.a1_earth = exit_acceleration_earth(pe.q, pe.specific_force, pe.omega, pe.omega_dot, r2);
+    in.a1_known = true;
+    in.r1 = rt.model->lever_arms(w.entry, kNoPoint, insole).r1;  // reversal by entry choice
+  }
+  out.a1_earth[s] = in.a1_earth;
+  out.a1_known[s] = in.a1_known ? 1 : 0;
+  out.r1[s] = in.r1;
+  out.segments[s] = rt.filter->step(in);  // eq 11 (a1 into the segment frame) inside the filter
+}
+
+Chain::Chain(const Topology& topology, const RecordingLayout& layout, PluginLoader& loader,
+             std::string_view recording_name)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& m = *impl_;
+  m.topology = topology;
+  check_topology(m.topology);
+  check_layout(m.topology, layout, recording_name);
+  m.build_plugins(loader, layout);
+  m.build_joints();
+  m.build_walks();
+  const std::size_t n = m.segments.size();
+  m.out.segments.resize(n);
+  m.out.a1_earth.assign(n, Vec3::Zero());
+  m.out.a1_known.assign(n, 1);
+  m.out.r1.assign(n, Vec3::Zero());
+  m.out.joint_angles.assign(m.joints.size(), Vec3::Zero());
+  m.out.root = static_cast<int>(m.candidates.front());
+  m.out.root_name = m.topology.segments[m.candidates.front()].name;
+}
+
+Chain::~Chain() = default;
+Chain::Chain(Chain&&) noexcept = default;
+Chain& Chain::operator=(Chain&&) noexcept = default;
+
+std::size_t Chain::segment_count() const {
+  return impl_->segments.size();
+}
+std::size_t Chain::joint_count() const {
+  return impl_->joints.size();
+}
+std::size_t Chain::root_candidate_count() const {
+  return impl_->candidates.size();
+}
+const std::string& Chain::segment_name(std::size_t s) const {
+  return impl_->topology.segments.at(s).name;
+}
+const std::string& Chain::joint_name(std::size_t j) const {
+  return impl_->topology.joints.at(j).name;
+}
+std::size_t Chain::joint_proximal(std::size_t j) const {
+  return static_cast<std::size_t>(impl_->joints.at(j).proximal);
+}
+std::size_t Chain::joint_distal(std::size_t j) const {
+  return static_cast<std::size_t>(impl_->joints.at(j).distal);
+}
+std::size_t Chain::root_candidate(std::size_t c) const {
+  return impl_->candidates.at(c);
+}
+int Chain::find_segment(std::string_view name) const {
+  return impl_->topology.find_segment(name);
+}
+int Chain::find_joint(std::string_view name) const {
+  return impl_->topology.find_joint(name);
+}
+const Topology& Chain::topology() const {
+  return impl_->topology;
+}
+
+std::vector<std::size_t> Chain::walk_order(std::size_t c) const {
+  std::vector<std::size_t> order;
+  for (const WalkStep& w : impl_->walks.at(c)) order.push_back(static_cast<std::size_t>(w.segment));
+  return order;
+}
+
+Filter& Chain::filter(std::size_t s) {
+  return *impl_->segments.at(s).filter;
+}
+const SegmentModel& Chain::model(std::size_t s) const {
+  return *impl_->segments.at(s).model;
+}
+
+StillAccumulator Chain::make_still_accumulator() const {
+  std::vector<int> idx;
+  std::vector<Quat> q;
+  for (const SegmentRuntime& rt : impl_->segments) {
+    idx.push_back(rt.imu);
+    q.push_back(rt.q_si);
+  }
+  return StillAccumulator(std::move(idx), std::move(q));
+}
+
+namespace {
+
+/// Eq 13 where the field is usable, else the gravity-only start-up.
+Quat own_startup(const StillPeriod& still) {
+  if (all_finite(still.mag) &&
+      still.mag.cross(still.acc).norm() > 1e-6 * still.mag.norm() * still.acc.norm()) {
+    return startup_orientation(still.acc, still.mag);
+  }
+  return startup_orientation_gravity_only(still.acc);
+}
+
+/// The start-up orientation whose Earth axis `earth_axis` (0 = X, 2 = Z) is the segment axis of
+/// the same index projected on the horizontal plane, Earth Y along the still specific force a0.
+Quat forward_startup(const Vec3& a0, int earth_axis) {
+  const Vec3 y = a0.normalized();
+  const Vec3 axis = earth_axis == 0 ? Vec3::UnitX() : Vec3::UnitZ();
+  const Vec3 f = (axis - axis.dot(y) * y).normalized();
+  const Vec3 x = earth_axis == 0 ? f : y.cross(f);
+  const Vec3 z = x.cross(y);
+  Mat3 R_ES;  // rows: Earth axes in segment coordinates (as in kinfuse::startup_orientation)
+  R_ES.row(0) = x.transpose();
+  R_ES.row(1) = y.transpose();
+  R_ES.row(2) = z.transpose();
+  return Quat(R_ES).normalized();
+}
+
+/// The segment axis (X or Z) that is the more horizontal over all segments at start-up: the
+/// common forward axis of HeadingPolicy::kCommon.
+int common_forward_axis(const std::vector<StillPeriod>& still) {
+  double tilt_x = 0.0, tilt_z = 0.0;
+  for (const StillPeriod& p : still) {
+    const Vec3 up = p.acc.normalized();
+    tilt_x += std::abs(up.x());
+    tilt_z += std::abs(up.z());
+  }
+  return tilt_x <= tilt_z ? 0 : 2;
+}
+
+}  // namespace
+
+void Chain::initialise(const std::vector<StillPeriod>& still, double t_previous) {
+  Impl& m = *impl_;
+  if (still.size() != m.segments.size()) {
+    throw UsageError("Chain::initialise: " + std::to_string(still.size()) + " still periods for " +
+                     std::to_string(m.segments.size()) + " segments");
+  }
+  for (std::size_t s = 0; s < still.size(); ++s) {
+    if (!all_finite(still[s].acc) || still[s].acc.norm() < 1e-3) {
+      const SegmentSpec& spec = m.topology.segments[s];
+      throw DataError("segment '" + spec.name + "'" + where_of(spec.where) + ": IMU '" + spec.imu +
+                      "' has no finite accelerometer sample in the initial still period (" +
+                      std::to_string(m.topology.startup.still_seconds) +
+                      " s): cannot start up (eq 13)");
+    }
+  }
+  std::vector<StillPeriod> periods = still;
+  if (m.topology.startup.heading == HeadingPolicy::kCommon) {
+    // One heading for all: the reference segment's eq-13 heading given to every segment's
+    // forward axis (topology.hpp, HeadingPolicy::kCommon).
+    const int axis = common_forward_axis(still);
+    const StillPeriod& ref = still[m.candidates.front()];
+    const Quat heading = own_startup(ref) * forward_startup(ref.acc, axis).conjugate();
+    for (StillPeriod& p : periods) p.q0 = (heading * forward_startup(p.acc, axis)).normalized();
+  }
+  for (std::size_t s = 0; s < periods.size(); ++s) {
+    try {
+      m.segments[s].filter->initialise(periods[s]);
+    } catch (const Error& e) {
+      const SegmentSpec& spec = m.topology.segments[s];
+      throw DataError("segment '" + spec.name + "'" + where_of(spec.where) +
+                      ": start-up failed: " + e.what());
+    }
+    m.out.segments[s] = m.segments[s].filter->estimate();
+  }
+  for (std::size_t j = 0; j < m.joints.size(); ++j) {
+    const JointRuntime& jr = m.joints[j];
+    m.out.joint_angles[j] =
+        clinical_joint_angles(m.out.segments[static_cast<std::size_t>(jr.proximal)].q,
+                              m.out.segments[static_cast<std::size_t>(jr.distal)].q, jr.signs);
+  }
+  m.t_previous = t_previous;
+  m.last_root = -1;
+  m.initialised = true;
+}
+
+bool Chain::initialised() const {
+  return impl_->initialised;
+}
+
+const ChainOutput& Chain::step(const Frame& frame) {
+  Impl& m = *impl_;
+  if (!m.initialised) throw UsageError("Chain::step called before Chain::initialise");
+  const double dt = frame.t - m.t_previous;
+  if (!(dt > 0.0) || !std::isfinite(dt)) {
+    std::ostringstream os;
+    os.precision(17);
+    os << "time does not increase: t = " << frame.t << " s after t = " << m.t_previous << " s";
+    throw DataError(os.str());
+  }
+  // The switching policy names the root from the candidates' loads (NaN: no insole / missing).
+  for (std::size_t c = 0; c < m.candidates.size(); ++c) {
+    const int ins = m.segments[m.candidates[c]].insole;
+    m.loads[c] = ins >= 0 ? frame.insoles[static_cast<std::size_t>(ins)].force : kMissing;
+  }
+  const RootDecision d = m.policy->update(frame.t, m.loads);
+  const std::size_t c = d.root >= 0 && static_cast<std::size_t>(d.root) < m.candidates.size()
+                            ? static_cast<std::size_t>(d.root)
+                            : 0;
+  for (const WalkStep& w : m.walks[c]) m.step_segment(w, frame, dt);
+  for (std::size_t j = 0; j < m.joints.size(); ++j) {
+    const JointRuntime& jr = m.joints[j];
+    m.out.joint_angles[j] =
+        clinical_joint_angles(m.out.segments[static_cast<std::size_t>(jr.proximal)].q,
+                              m.out.segments[static_cast<std::size_t>(jr.distal)].q, jr.signs);
+  }
+  m.out.t = frame.t;
+  m.out.root = static_cast<int>(m.candidates[c]);
+  m.out.root_name = m.topology.segments[m.candidates[c]].name;
+  m.out.no_load = d.no_load;
+  m.out.switched = d.switched || (m.last_root >= 0 && m.last_root != m.out.root);
+  m.last_root = m.out.root;
+  m.t_previous = frame.t;
+  return m.out;
+}
+
+const ChainOutput& Chain::output() const {
+  return impl_->out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Sinks
+
+OutputSink::~OutputSink() = default;
+
+void MultiSink::begin(const Chain& chain) {
+  for (OutputSink* s : sinks_) s->begin(chain);
+}
+void MultiSink::write(const ChainOutput& output) {
+  for (OutputSink* s : sinks_) s->write(output);
+}
+void MultiSink::finish() {
+  for (OutputSink* s : sinks_) s->finish();
+}
+
+}  // namespace kinfuse::core

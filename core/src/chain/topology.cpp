@@ -1,0 +1,592 @@
+// Topology files, recording descriptions and overrides: parsing into Topology and the
+// structural checks (topology.hpp).
+#include "kinfuse_core/topology.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <numeric>
+
+#include "kinfuse/errors.hpp"
+
+namespace kinfuse::core {
+namespace {
+
+using Kind = RawValue::Kind;
+
+std::string at(const RawValue& node) {
+  return node.where.empty() ? std::string() : " (" + node.where + ")";
+}
+
+[[noreturn]] void fail(const RawValue& node, const std::string& message) {
+  throw DataError(message + at(node));
+}
+
+bool is_null(const RawValue& node) {
+  return node.kind == Kind::kScalar &&
+         (node.scalar.empty() || node.scalar == "~" || node.scalar == "null");
+}
+
+const RawValue& expect_map(const RawValue& node, const std::string& what) {
+  if (node.kind == Kind::kMap) return node;
+  fail(node, what + " must be a map of keys to values");
+}
+
+std::string expect_text(const RawValue& node, const std::string& what) {
+  if (node.kind != Kind::kScalar) fail(node, what + " must be a single value, not a list or map");
+  if (is_null(node)) return {};
+  return node.scalar;
+}
+
+double expect_number(const RawValue& node, const std::string& what) {
+  const std::string text = expect_text(node, what);
+  double v = 0.0;
+  const char* first = text.data();
+  const char* last = first + text.size();
+  if (first != last && *first == '+') ++first;
+  auto [ptr, ec] = std::from_chars(first, last, v);
+  if (text.empty() || ec != std::errc() || ptr != last || !std::isfinite(v)) {
+    fail(node, what + " must be a finite number, got '" + text + "'");
+  }
+  return v;
+}
+
+bool expect_bool(const RawValue& node, const std::string& what) {
+  const std::string text = expect_text(node, what);
+  if (text == "true" || text == "True" || text == "yes" || text == "on") return true;
+  if (text == "false" || text == "False" || text == "no" || text == "off") return false;
+  fail(node, what + " must be true or false, got '" + text + "'");
+}
+
+RawParams expect_params(const RawValue& node, const std::string& what) {
+  if (is_null(node)) return {};
+  return expect_map(node, what).entries;
+}
+
+void check_keys(const RawValue& map, std::initializer_list<std::string_view> known,
+                const std::string& what) {
+  for (const auto& [key, value] : map.entries) {
+    if (std::find(known.begin(), known.end(), key) == known.end()) {
+      std::string list;
+      for (std::string_view k : known) list += (list.empty() ? "" : ", ") + std::string(k);
+      fail(value, what + ": unknown key '" + key + "' (known: " + list + ")");
+    }
+  }
+}
+
+const RawValue& require(const RawValue& map, std::string_view key, const std::string& what) {
+  if (const RawValue* v = find_child(map, key)) return *v;
+  fail(map, what + " lacks the required key '" + std::string(key) + "'");
+}
+
+/// Replaces or appends `key` in `params`.
+void put(RawParams& params, const std::string& key, RawValue value) {
+  for (auto& [k, v] : params) {
+    if (k == key) {
+      v = std::move(value);
+      return;
+    }
+  }
+  params.emplace_back(key, std::move(value));
+}
+
+/// Sets a nested key path (at least one element) inside `params`, creating maps on the way.
+void put_path(RawParams& params, const std::vector<std::string>& path, std::size_t from,
+              RawValue value) {
+  if (from + 1 == path.size()) {
+    put(params, path[from], std::move(value));
+    return;
+  }
+  for (auto& [k, v] : params) {
+    if (k == path[from]) {
+      if (v.kind != Kind::kMap) {
+        v = RawValue{};
+        v.kind = Kind::kMap;
+        v.where = value.where;
+      }
+      put_path(v.entries, path, from + 1, std::move(value));
+      return;
+    }
+  }
+  RawValue child;
+  child.kind = Kind::kMap;
+  child.where = value.where;
+  put_path(child.entries, path, from + 1, std::move(value));
+  params.emplace_back(path[from], std::move(child));
+}
+
+SegmentSpec parse_segment(const RawValue& node, std::size_t index) {
+  const std::string what = "segments[" + std::to_string(index) + "]";
+  expect_map(node, what);
+  check_keys(node,
+             {"name", "imu", "insole", "root", "model", "model_params", "filter", "filter_params"},
+             what);
+  SegmentSpec s;
+  s.where = node.where;
+  s.name = expect_text(require(node, "name", what), what + ".name");
+  if (s.name.empty()) fail(node, what + ": empty segment name");
+  const std::string seg = "segment '" + s.name + "'";
+  if (const RawValue* v = find_child(node, "imu")) s.imu = expect_text(*v, seg + ".imu");
+  if (const RawValue* v = find_child(node, "insole")) s.insole = expect_text(*v, seg + ".insole");
+  if (const RawValue* v = find_child(node, "root")) s.root = expect_bool(*v, seg + ".root");
+  if (const RawValue* v = find_child(node, "model")) s.model = expect_text(*v, seg + ".model");
+  if (const RawValue* v = find_child(node, "model_params")) {
+    s.model_params = expect_params(*v, seg + ".model_params");
+  }
+  if (const RawValue* v = find_child(node, "filter")) s.filter = expect_text(*v, seg + ".filter");
+  if (const RawValue* v = find_child(node, "filter_params")) {
+    s.filter_params = expect_params(*v, seg + ".filter_params");
+  }
+  return s;
+}
+
+JointSpec parse_joint(const RawValue& node, std::size_t index) {
+  const std::string what = "joints[" + std::to_string(index) + "]";
+  expect_map(node, what);
+  check_keys(node, {"name", "proximal", "distal", "angles"}, what);
+  JointSpec j;
+  j.where = node.where;
+  j.name = expect_text(require(node, "name", what), what + ".name");
+  if (j.name.empty()) fail(node, what + ": empty joint name");
+  const std::string joint = "joint '" + j.name + "'";
+  if (const RawValue* v = find_child(node, "proximal")) {
+    j.proximal = expect_text(*v, joint + ".proximal");
+  }
+  if (const RawValue* v = find_child(node, "distal")) j.distal = expect_text(*v, joint + ".distal");
+  if (const RawValue* v = find_child(node, "angles")) {
+    const std::string text = expect_text(*v, joint + ".angles");
+    if (!parse_angle_preset(text, &j.angles)) {
+      fail(*v, joint + ".angles: unknown preset '" + text +
+                   "' (hip_right, hip_left, knee_right, knee_left, ankle_right, ankle_left, "
+                   "generic)");
+    }
+  }
+  return j;
+}
+
+HeadingPolicy parse_heading(const RawValue& node) {
+  const std::string text = expect_text(node, "startup.heading");
+  if (text == "per_segment") return HeadingPolicy::kPerSegment;
+  if (text == "common") return HeadingPolicy::kCommon;
+  fail(node, "startup.heading must be per_segment or common, got '" + text + "'");
+}
+
+double parse_still_seconds(const RawValue& node) {
+  const double v = expect_number(node, "startup.still_seconds");
+  if (v < 0.0) fail(node, "startup.still_seconds must be >= 0 s");
+  return v;
+}
+
+void parse_startup(const RawValue& node, StartupSpec& startup) {
+  expect_map(node, "startup");
+  check_keys(node, {"still_seconds", "heading"}, "startup");
+  startup.where = node.where;
+  if (const RawValue* v = find_child(node, "still_seconds")) {
+    startup.still_seconds = parse_still_seconds(*v);
+  }
+  if (const RawValue* v = find_child(node, "heading")) startup.heading = parse_heading(*v);
+}
+
+void parse_switching(const RawValue& node, SwitchingSpec& switching) {
+  expect_map(node, "switching");
+  check_keys(node, {"policy", "params"}, "switching");
+  switching.where = node.where;
+  if (const RawValue* v = find_child(node, "policy")) {
+    switching.policy = expect_text(*v, "switching.policy");
+  }
+  if (const RawValue* v = find_child(node, "params")) {
+    switching.params = expect_params(*v, "switching.params");
+  }
+}
+
+/// Merges one segment entry of a recording description (or `recording:` section).
+void merge_segment(SegmentSpec& s, const RawValue& node) {
+  const std::string what = "recording description, segment '" + s.name + "'";
+  expect_map(node, what);
+  check_keys(node, {"imu", "insole", "root", "model", "model_params", "filter", "filter_params"},
+             what);
+  if (const RawValue* v = find_child(node, "imu")) s.imu = expect_text(*v, what + ".imu");
+  if (const RawValue* v = find_child(node, "insole")) s.insole = expect_text(*v, what + ".insole");
+  if (const RawValue* v = find_child(node, "root")) s.root = expect_bool(*v, what + ".root");
+  if (const RawValue* v = find_child(node, "model")) s.model = expect_text(*v, what + ".model");
+  if (const RawValue* v = find_child(node, "filter")) s.filter = expect_text(*v, what + ".filter");
+  if (const RawValue* v = find_child(node, "model_params")) {
+    for (auto& [k, val] : expect_params(*v, what + ".model_params")) put(s.model_params, k, val);
+  }
+  if (const RawValue* v = find_child(node, "filter_params")) {
+    for (auto& [k, val] : expect_params(*v, what + ".filter_params")) put(s.filter_params, k, val);
+  }
+}
+
+std::string segment_list(const Topology& t) {
+  std::string list;
+  for (const auto& s : t.segments) list += (list.empty() ? "" : ", ") + s.name;
+  return list;
+}
+
+std::string where_of(const std::string& where) {
+  return where.empty() ? "" : " (" + where + ")";
+}
+
+std::string join_path(const std::vector<std::string>& path) {
+  std::string s;
+  for (const auto& p : path) s += (s.empty() ? "" : ".") + p;
+  return s;
+}
+
+}  // namespace
+
+const char* to_string(HeadingPolicy policy) {
+  return policy == HeadingPolicy::kCommon ? "common" : "per_segment";
+}
+
+namespace {
+struct PresetName {
+  AnglePreset preset;
+  const char* name;
+};
+constexpr PresetName kPresets[] = {
+    {AnglePreset::kHipRight, "hip_right"},     {AnglePreset::kHipLeft, "hip_left"},
+    {AnglePreset::kKneeRight, "knee_right"},   {AnglePreset::kKneeLeft, "knee_left"},
+    {AnglePreset::kAnkleRight, "ankle_right"}, {AnglePreset::kAnkleLeft, "ankle_left"},
+    {AnglePreset::kGeneric, "generic"},
+};
+}  // namespace
+
+bool parse_angle_preset(std::string_view text, AnglePreset* preset) {
+  for (const auto& p : kPresets) {
+    if (text == p.name) {
+      *preset = p.preset;
+      return true;
+    }
+  }
+  return false;
+}
+
+const char* to_string(AnglePreset preset) {
+  for (const auto& p : kPresets) {
+    if (p.preset == preset) return p.name;
+  }
+  return "generic";
+}
+
+ClinicalSigns clinical_signs(AnglePreset preset) {
+  // Cardan Z (flexion), X (adduction), Y (rotation) of R_prox^T R_dist with X anterior, Y
+  // superior, Z right on both sides: +Z is hip flexion and ankle dorsiflexion, knee extension;
+  // +X is adduction on the right, abduction on the left; +Y internal rotation on the right.
+  ClinicalSigns s;
+  const bool left = preset == AnglePreset::kHipLeft || preset == AnglePreset::kKneeLeft ||
+                    preset == AnglePreset::kAnkleLeft;
+  const bool knee = preset == AnglePreset::kKneeRight || preset == AnglePreset::kKneeLeft;
+  if (preset == AnglePreset::kGeneric) return s;
+  s.flexion = knee ? -1.0 : 1.0;
+  s.adduction = left ? -1.0 : 1.0;
+  s.rotation = left ? -1.0 : 1.0;
+  return s;
+}
+
+int Topology::find_segment(std::string_view n) const {
+  for (std::size_t i = 0; i < segments.size(); ++i) {
+    if (segments[i].name == n) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+int Topology::find_joint(std::string_view n) const {
+  for (std::size_t i = 0; i < joints.size(); ++i) {
+    if (joints[i].name == n) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+double Topology::body_weight_n() const {
+  return std::isfinite(body_mass_kg) ? body_mass_kg * kGravity : kMissing;
+}
+
+Topology parse_topology(const RawValue& root) {
+  expect_map(root, "a topology file");
+  check_keys(root,
+             {"kinfuse_topology", "name", "description", "plugin_paths", "startup", "switching",
+              "segments", "joints", "recording"},
+             "topology");
+  const RawValue& version = require(root, "kinfuse_topology", "a topology file");
+  if (expect_text(version, "kinfuse_topology") != "1") {
+    fail(version, "kinfuse_topology: unsupported version '" + version.scalar + "' (expected 1)");
+  }
+  Topology t;
+  t.where = root.where;
+  if (const RawValue* v = find_child(root, "name")) t.name = expect_text(*v, "name");
+  if (const RawValue* v = find_child(root, "description")) {
+    t.description = expect_text(*v, "description");
+  }
+  if (const RawValue* v = find_child(root, "plugin_paths")) {
+    if (!is_null(*v)) {
+      if (v->kind != Kind::kList) fail(*v, "plugin_paths must be a list of directories");
+      for (const RawValue& item : v->items)
+        t.plugin_paths.emplace_back(expect_text(item, "plugin_paths[]"));
+    }
+  }
+  if (const RawValue* v = find_child(root, "startup")) parse_startup(*v, t.startup);
+  if (const RawValue* v = find_child(root, "switching")) parse_switching(*v, t.switching);
+  const RawValue& segments = require(root, "segments", "a topology file");
+  if (segments.kind != Kind::kList) fail(segments, "segments must be a list of segment entries");
+  for (std::size_t i = 0; i < segments.items.size(); ++i) {
+    t.segments.push_back(parse_segment(segments.items[i], i));
+  }
+  if (const RawValue* v = find_child(root, "joints")) {
+    if (!is_null(*v)) {
+      if (v->kind != Kind::kList) fail(*v, "joints must be a list of joint entries");
+      for (std::size_t i = 0; i < v->items.size(); ++i) {
+        t.joints.push_back(parse_joint(v->items[i], i));
+      }
+    }
+  }
+  if (const RawValue* v = find_child(root, "recording")) apply_description(t, *v);
+  return t;
+}
+
+Topology load_topology(const std::filesystem::path& path) {
+  Topology t = parse_topology(load_config_file(path));
+  if (t.where.empty()) t.where = path.string();
+  for (auto& p : t.plugin_paths) {
+    if (p.is_relative()) p = path.parent_path() / p;
+  }
+  check_topology(t);
+  return t;
+}
+
+void apply_description(Topology& t, const RawValue& d) {
+  expect_map(d, "a recording description");
+  check_keys(d, {"kinfuse_recording", "body", "reference_world", "segments"},
+             "recording description");
+  if (const RawValue* v = find_child(d, "kinfuse_recording")) {
+    if (expect_text(*v, "kinfuse_recording") != "1") {
+      fail(*v, "kinfuse_recording: unsupported version '" + v->scalar + "' (expected 1)");
+    }
+  }
+  if (const RawValue* body = find_child(d, "body")) {
+    expect_map(*body, "body");
+    check_keys(*body, {"height_m", "mass_kg"}, "body");
+    if (const RawValue* v = find_child(*body, "height_m")) {
+      t.body_height_m = expect_number(*v, "body.height_m");
+    }
+    if (const RawValue* v = find_child(*body, "mass_kg")) {
+      t.body_mass_kg = expect_number(*v, "body.mass_kg");
+    }
+  }
+  if (const RawValue* v = find_child(d, "reference_world")) {
+    t.reference_world = expect_text(*v, "reference_world");
+  }
+  if (const RawValue* segs = find_child(d, "segments")) {
+    if (is_null(*segs)) return;
+    expect_map(*segs, "recording description segments");
+    for (const auto& [name, entry] : segs->entries) {
+      const int s = t.find_segment(name);
+      if (s < 0) {
+        fail(entry, "recording description names segment '" + name +
+                        "', which the topology does not have (segments: " + segment_list(t) + ")");
+      }
+      merge_segment(t.segments[static_cast<std::size_t>(s)], entry);
+    }
+  }
+}
+
+void apply_description_file(Topology& t, const std::filesystem::path& path) {
+  apply_description(t, load_config_file(path));
+}
+
+namespace {
+
+void apply_segment_override(SegmentSpec& s, const Override& o, const std::string& text) {
+  const auto& path = o.path;
+  const std::string& key = path[1];
+  const bool scalar_key =
+      key == "imu" || key == "insole" || key == "root" || key == "model" || key == "filter";
+  if (scalar_key) {
+    if (path.size() != 2) fail(o.value, "override '" + text + "': '" + key + "' has no sub-keys");
+    if (key == "imu") s.imu = expect_text(o.value, text);
+    if (key == "insole") s.insole = expect_text(o.value, text);
+    if (key == "root") s.root = expect_bool(o.value, text);
+    if (key == "model") s.model = expect_text(o.value, text);
+    if (key == "filter") s.filter = expect_text(o.value, text);
+    return;
+  }
+  if (key == "model_params" || key == "filter_params") {
+    if (path.size() < 3) fail(o.value, "override '" + text + "' needs a parameter name");
+    put_path(key == "model_params" ? s.model_params : s.filter_params, path, 2, o.value);
+    return;
+  }
+  fail(o.value, "override '" + text + "': unknown segment key '" + key +
+                    "' (imu, insole, root, model, filter, model_params.K, filter_params.K)");
+}
+
+}  // namespace
+
+void apply_override(Topology& t, const Override& o) {
+  const std::string text = join_path(o.path);
+  if (o.path.size() < 2) {
+    fail(o.value, "override '" + text + "' must be <segment>.<key>=value, switching.*, startup.*");
+  }
+  const std::string& head = o.path[0];
+  if (head == "switching") {
+    if (o.path[1] == "policy" && o.path.size() == 2) {
+      t.switching.policy = expect_text(o.value, text);
+    } else if (o.path[1] == "params" && o.path.size() >= 3) {
+      put_path(t.switching.params, o.path, 2, o.value);
+    } else {
+      fail(o.value, "override '" + text + "': use switching.policy or switching.params.K");
+    }
+    return;
+  }
+  if (head == "startup") {
+    if (o.path.size() == 2 && o.path[1] == "still_seconds") {
+      t.startup.still_seconds = parse_still_seconds(o.value);
+    } else if (o.path.size() == 2 && o.path[1] == "heading") {
+      t.startup.heading = parse_heading(o.value);
+    } else {
+      fail(o.value, "override '" + text + "': use startup.still_seconds or startup.heading");
+    }
+    return;
+  }
+  if (head == "joints") {
+    const int j = o.path.size() == 3 && o.path[2] == "angles" ? t.find_joint(o.path[1]) : -1;
+    if (j < 0) fail(o.value, "override '" + text + "': use joints.<known joint>.angles");
+    const std::string v = expect_text(o.value, text);
+    if (!parse_angle_preset(v, &t.joints[static_cast<std::size_t>(j)].angles)) {
+      fail(o.value, "override '" + text + "': unknown angle preset '" + v + "'");
+    }
+    return;
+  }
+  if (head == "*") {
+    for (auto& s : t.segments) apply_segment_override(s, o, text);
+    return;
+  }
+  const int s = t.find_segment(head);
+  if (s < 0) {
+    fail(o.value, "override '" + text + "': unknown segment '" + head +
+                      "' (segments: " + segment_list(t) + "; or *, switching, startup, joints)");
+  }
+  apply_segment_override(t.segments[static_cast<std::size_t>(s)], o, text);
+}
+
+void check_topology(const Topology& t) {
+  const std::string file = where_of(t.where);
+  if (t.segments.empty()) throw DataError("topology has no segments" + file);
+  // Segments: unique names, IMU source, model, filter.
+  for (std::size_t i = 0; i < t.segments.size(); ++i) {
+    const SegmentSpec& s = t.segments[i];
+    const std::string seg = "segment '" + s.name + "'" + where_of(s.where);
+    for (std::size_t k = 0; k < i; ++k) {
+      if (t.segments[k].name == s.name) {
+        throw DataError(seg + ": segment name given twice (first at " + t.segments[k].where + ")");
+      }
+    }
+    if (s.imu.empty()) {
+      throw DataError(seg +
+                      " has no IMU source: give `imu:` in the topology, the recording "
+                      "description or --set " +
+                      s.name + ".imu=SOURCE");
+    }
+    if (s.model.empty()) throw DataError(seg + " has no `model:` (rigid, foot, pivot, ...)");
+    if (s.filter.empty()) throw DataError(seg + " has no `filter:` (model_ekf, ...)");
+  }
+  // Joints: unique names, two distinct known ends, no cycle (union-find over the segments).
+  std::vector<std::size_t> parent(t.segments.size());
+  std::iota(parent.begin(), parent.end(), std::size_t{0});
+  auto find = [&](std::size_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  for (std::size_t i = 0; i < t.joints.size(); ++i) {
+    const JointSpec& j = t.joints[i];
+    const std::string joint = "joint '" + j.name + "'" + where_of(j.where);
+    for (std::size_t k = 0; k < i; ++k) {
+      if (t.joints[k].name == j.name) {
+        throw DataError(joint + ": joint name given twice (first at " + t.joints[k].where + ")");
+      }
+    }
+    if (j.proximal.empty() || j.distal.empty()) {
+      throw DataError(joint + " needs two ends: give both `proximal:` and `distal:`");
+    }
+    const int a = t.find_segment(j.proximal);
+    const int b = t.find_segment(j.distal);
+    if (a < 0 || b < 0) {
+      throw DataError(joint + " names unknown segment '" + (a < 0 ? j.proximal : j.distal) +
+                      "' (segments: " + segment_list(t) + ")");
+    }
+    if (a == b) throw DataError(joint + " joins segment '" + j.proximal + "' to itself");
+    const std::size_t ra = find(static_cast<std::size_t>(a));
+    const std::size_t rb = find(static_cast<std::size_t>(b));
+    if (ra == rb) {
+      throw DataError(joint + " closes a cycle: '" + j.proximal + "' and '" + j.distal +
+                      "' are already connected by other joints (a chain must be a tree)");
+    }
+    parent[ra] = rb;
+  }
+  // One tree: every segment connected to the first one.
+  for (std::size_t i = 1; i < t.segments.size(); ++i) {
+    if (find(i) != find(0)) {
+      throw DataError("segment '" + t.segments[i].name + "'" + where_of(t.segments[i].where) +
+                      " is not joined to the chain of segment '" + t.segments[0].name +
+                      "': add a joint (a chain is one tree of segments)");
+    }
+  }
+  const bool any_root = std::any_of(t.segments.begin(), t.segments.end(),
+                                    [](const SegmentSpec& s) { return s.root; });
+  if (!any_root) {
+    throw DataError("topology has no root candidate: mark at least one segment `root: true`" +
+                    file);
+  }
+}
+
+void check_layout(const Topology& t, const RecordingLayout& layout,
+                  std::string_view recording_name) {
+  auto list = [](const std::vector<std::string>& v) {
+    std::string s;
+    for (const auto& x : v) s += (s.empty() ? "" : ", ") + x;
+    return s.empty() ? std::string("none") : s;
+  };
+  for (const SegmentSpec& s : t.segments) {
+    const auto& imus = layout.imu_sources;
+    if (std::find(imus.begin(), imus.end(), s.imu) == imus.end()) {
+      throw DataError("segment '" + s.name + "'" + where_of(s.where) + ": IMU source '" + s.imu +
+                      "' is not in " + std::string(recording_name) +
+                      " (IMU sources there: " + list(imus) + ")");
+    }
+    if (!s.insole.empty()) {
+      const auto& ins = layout.insole_sources;
+      if (std::find(ins.begin(), ins.end(), s.insole) == ins.end()) {
+        throw DataError("segment '" + s.name + "'" + where_of(s.where) + ": insole source '" +
+                        s.insole + "' is not in " + std::string(recording_name) +
+                        " (insole sources there: " + list(ins) + ")");
+      }
+    }
+  }
+}
+
+std::optional<std::filesystem::path> description_next_to(const std::filesystem::path& recording) {
+  std::filesystem::path p =
+      recording.parent_path() / (recording.stem().string() + "_description.yaml");
+  std::error_code ec;
+  if (std::filesystem::is_regular_file(p, ec)) return p;
+  return std::nullopt;
+}
+
+Topology assemble_topology(const TopologyRequest& request, std::string_view driver_description) {
+  Topology t = parse_topology(load_config_file(request.topology));
+  if (t.where.empty()) t.where = request.topology.string();
+  for (auto& p : t.plugin_paths) {
+    if (p.is_relative()) p = request.topology.parent_path() / p;
+  }
+  if (!driver_description.empty()) {
+    apply_description(t, parse_config_text(driver_description, "<driver description>"));
+  }
+  std::optional<std::filesystem::path> desc = request.description;
+  if (!desc && request.recording) desc = description_next_to(*request.recording);
+  if (desc) apply_description_file(t, *desc);
+  for (const std::string& text : request.overrides) apply_override(t, parse_override(text));
+  check_topology(t);
+  return t;
+}
+
+}  // namespace kinfuse::core

@@ -1,0 +1,307 @@
+// Estimate CSV, OpenSim .mot and .sto writers, written atomically (estimate_writers.hpp).
+#include "kinfuse_core/estimate_writers.hpp"
+
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <numbers>
+
+#include "kinfuse/errors.hpp"
+
+namespace kinfuse::core {
+namespace {
+
+constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+
+std::atomic<unsigned> g_temp_counter{0};  // distinct temporary names within one process
+
+[[noreturn]] void io_fail(const std::filesystem::path& p, const std::string& what) {
+  throw DataError("cannot " + what + " '" + p.string() + "': " + std::strerror(errno));
+}
+
+/// Writes a double compactly and exactly enough (%.9g); NaN as "nan".
+void put_number(std::FILE* f, double v) {
+  if (std::isnan(v)) {
+    std::fputs("nan", f);
+  } else {
+    std::fprintf(f, "%.9g", v);
+  }
+}
+
+/// Quaternion with w >= 0 (one sign per orientation, as the shared references use).
+Quat canonical(const Quat& q) {
+  return q.w() < 0.0 ? Quat(-q.w(), -q.x(), -q.y(), -q.z()) : q;
+}
+
+const char* const kAngleAxes[3] = {"flex", "add", "rot"};
+
+/// Copies the whole of `from` (opened for reading) to `to`.
+void copy_file_contents(const std::filesystem::path& from, std::FILE* to,
+                        const std::filesystem::path& to_name) {
+  std::FILE* in = std::fopen(from.c_str(), "rb");
+  if (!in) io_fail(from, "read back");
+  char buf[1 << 15];
+  std::size_t n = 0;
+  while ((n = std::fread(buf, 1, sizeof buf, in)) > 0) {
+    if (std::fwrite(buf, 1, n, to) != n) {
+      std::fclose(in);
+      io_fail(to_name, "write");
+    }
+  }
+  const bool bad = std::ferror(in) != 0;
+  std::fclose(in);
+  if (bad) io_fail(from, "read back");
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// AtomicFile
+
+AtomicFile::AtomicFile(std::filesystem::path target) : target_(std::move(target)) {
+  temp_ = target_;
+  temp_ += ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(g_temp_counter++);
+  file_ = std::fopen(temp_.c_str(), "wb");
+  if (!file_) io_fail(temp_, "create");
+}
+
+AtomicFile::~AtomicFile() {
+  discard();
+}
+
+void AtomicFile::commit() {
+  if (committed_) return;
+  if (!file_) throw DataError("'" + target_.string() + "': output already discarded");
+  const bool write_error = std::ferror(file_) != 0;
+  const bool close_error = std::fclose(file_) != 0;
+  file_ = nullptr;
+  if (write_error || close_error) {
+    std::error_code ec;
+    std::filesystem::remove(temp_, ec);
+    io_fail(temp_, "write");
+  }
+  std::error_code ec;
+  std::filesystem::rename(temp_, target_, ec);
+  if (ec) {
+    std::filesystem::remove(temp_, ec);
+    throw DataError("cannot rename '" + temp_.string() + "' to '" + target_.string() +
+                    "': " + ec.message());
+  }
+  committed_ = true;
+}
+
+void AtomicFile::discard() {
+  if (committed_) return;
+  if (file_) {
+    std::fclose(file_);
+    file_ = nullptr;
+  }
+  std::error_code ec;
+  std::filesystem::remove(temp_, ec);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Estimate CSV
+
+EstimateCsvWriter::EstimateCsvWriter(std::filesystem::path path) : file_(std::move(path)) {}
+
+std::vector<std::string> EstimateCsvWriter::columns(const Chain& chain) {
+  std::vector<std::string> cols{"t_s"};
+  for (std::size_t s = 0; s < chain.segment_count(); ++s) {
+    for (const char* c : {"w", "x", "y", "z"}) {
+      cols.push_back(chain.segment_name(s) + "_est_q" + c);
+    }
+  }
+  for (std::size_t j = 0; j < chain.joint_count(); ++j) {
+    for (const char* a : kAngleAxes) {
+      cols.push_back(chain.joint_name(j) + "_est_angle_" + a + "_deg");
+    }
+  }
+  cols.push_back("root");
+  cols.push_back("no_load");
+  for (std::size_t s = 0; s < chain.segment_count(); ++s) {
+    cols.push_back(chain.segment_name(s) + "_est_innovation");
+    cols.push_back(chain.segment_name(s) + "_est_cov_trace");
+  }
+  return cols;
+}
+
+void EstimateCsvWriter::begin(const Chain& chain) {
+  chain_ = &chain;
+  const auto cols = columns(chain);
+  for (std::size_t i = 0; i < cols.size(); ++i) {
+    std::fputs(cols[i].c_str(), file_.stream());
+    std::fputc(i + 1 < cols.size() ? ',' : '\n', file_.stream());
+  }
+}
+
+void EstimateCsvWriter::write(const ChainOutput& out) {
+  std::FILE* f = file_.stream();
+  std::fprintf(f, "%.6f", out.t);
+  for (const SegmentEstimate& e : out.segments) {
+    const Quat q = canonical(e.q);
+    for (double v : {q.w(), q.x(), q.y(), q.z()}) {
+      std::fputc(',', f);
+      put_number(f, v);
+    }
+  }
+  for (const Vec3& a : out.joint_angles) {
+    for (int k = 0; k < 3; ++k) {
+      std::fputc(',', f);
+      put_number(f, a[k] * kRadToDeg);
+    }
+  }
+  std::fputc(',', f);
+  std::fwrite(out.root_name.data(), 1, out.root_name.size(), f);
+  std::fputs(out.no_load ? ",1" : ",0", f);
+  for (const SegmentEstimate& e : out.segments) {
+    std::fputc(',', f);
+    put_number(f, e.diagnostics.innovation_norm);
+    std::fputc(',', f);
+    put_number(f, e.diagnostics.covariance_trace);
+  }
+  std::fputc('\n', f);
+}
+
+void EstimateCsvWriter::finish() {
+  file_.commit();
+}
+
+// ---------------------------------------------------------------------------------------------
+// OpenSim .mot (v1)
+
+MotWriter::MotWriter(std::filesystem::path path)
+    : path_(std::move(path)), body_(std::filesystem::path(path_).concat(".body")) {}
+
+void MotWriter::begin(const Chain& chain) {
+  columns_ = {"time"};
+  for (std::size_t j = 0; j < chain.joint_count(); ++j) {
+    for (const char* a : kAngleAxes) columns_.push_back(chain.joint_name(j) + "_" + a);
+  }
+}
+
+void MotWriter::write(const ChainOutput& out) {
+  std::FILE* f = body_.stream();
+  std::fprintf(f, "%.6f", out.t);
+  for (const Vec3& a : out.joint_angles) {
+    for (int k = 0; k < 3; ++k) {
+      std::fputc('\t', f);
+      put_number(f, a[k] * kRadToDeg);
+    }
+  }
+  std::fputc('\n', f);
+  ++rows_;
+}
+
+void MotWriter::finish() {
+  if (std::fflush(body_.stream()) != 0 || std::ferror(body_.stream())) {
+    io_fail(body_.temporary(), "write");
+  }
+  AtomicFile out(path_);
+  std::FILE* f = out.stream();
+  std::fprintf(f, "%s\nversion=1\nnRows=%zu\nnColumns=%zu\ninDegrees=yes\nendheader\n",
+               path_.stem().c_str(), rows_, columns_.size());
+  for (std::size_t i = 0; i < columns_.size(); ++i) {
+    std::fputs(columns_[i].c_str(), f);
+    std::fputc(i + 1 < columns_.size() ? '\t' : '\n', f);
+  }
+  copy_file_contents(body_.temporary(), f, out.temporary());
+  out.commit();
+  body_.discard();
+}
+
+// ---------------------------------------------------------------------------------------------
+// OpenSim .sto (v3, quaternions)
+
+StoWriter::StoWriter(std::filesystem::path path)
+    : path_(std::move(path)), body_(std::filesystem::path(path_).concat(".body")) {}
+
+void StoWriter::begin(const Chain& chain) {
+  columns_ = {"time"};
+  for (std::size_t s = 0; s < chain.segment_count(); ++s) columns_.push_back(chain.segment_name(s));
+}
+
+void StoWriter::write(const ChainOutput& out) {
+  std::FILE* f = body_.stream();
+  std::fprintf(f, "%.6f", out.t);
+  for (const SegmentEstimate& e : out.segments) {
+    const Quat q = canonical(e.q);
+    std::fputc('\t', f);
+    put_number(f, q.w());
+    for (double v : {q.x(), q.y(), q.z()}) {
+      std::fputc(',', f);
+      put_number(f, v);
+    }
+  }
+  std::fputc('\n', f);
+  if (rows_ == 0) t_first_ = out.t;
+  t_last_ = out.t;
+  ++rows_;
+}
+
+void StoWriter::finish() {
+  if (std::fflush(body_.stream()) != 0 || std::ferror(body_.stream())) {
+    io_fail(body_.temporary(), "write");
+  }
+  const double rate =
+      rows_ > 1 && t_last_ > t_first_ ? static_cast<double>(rows_ - 1) / (t_last_ - t_first_) : 0.0;
+  AtomicFile out(path_);
+  std::FILE* f = out.stream();
+  std::fprintf(f, "DataRate=%.6f\nDataType=Quaternion\nversion=3\nOpenSimVersion=4.1\n", rate);
+  std::fprintf(f, "nRows=%zu\nnColumns=%zu\nendheader\n", rows_, columns_.size());
+  for (std::size_t i = 0; i < columns_.size(); ++i) {
+    std::fputs(columns_[i].c_str(), f);
+    std::fputc(i + 1 < columns_.size() ? '\t' : '\n', f);
+  }
+  copy_file_contents(body_.temporary(), f, out.temporary());
+  out.commit();
+  body_.discard();
+}
+
+// ---------------------------------------------------------------------------------------------
+// All three
+
+EstimateOutputs::EstimateOutputs(const std::string& prefix)
+    : prefix_(prefix),
+      csv_(prefix + "_estimates.csv"),
+      mot_(prefix + ".mot"),
+      sto_(prefix + ".sto") {}
+
+void EstimateOutputs::begin(const Chain& chain) {
+  csv_.begin(chain);
+  mot_.begin(chain);
+  sto_.begin(chain);
+}
+
+void EstimateOutputs::write(const ChainOutput& out) {
+  csv_.write(out);
+  mot_.write(out);
+  sto_.write(out);
+}
+
+void EstimateOutputs::finish() {
+  // All or nothing: if a later file fails, the ones already renamed are removed again.
+  const auto all = paths();
+  std::size_t done = 0;
+  try {
+    mot_.finish();
+    done = 1;
+    sto_.finish();
+    done = 2;
+    csv_.finish();
+  } catch (...) {
+    std::error_code ec;
+    if (done >= 1) std::filesystem::remove(all[1], ec);
+    if (done >= 2) std::filesystem::remove(all[2], ec);
+    throw;
+  }
+}
+
+std::vector<std::filesystem::path> EstimateOutputs::paths() const {
+  return {prefix_ + "_estimates.csv", prefix_ + ".mot", prefix_ + ".sto"};
+}
+
+}  // namespace kinfuse::core

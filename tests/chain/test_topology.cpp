@@ -1,0 +1,281 @@
+// Topology parsing, checks, descriptions and overrides; bad topologies are rejected with a
+// message naming the entry and its file:line.
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "kinfuse/errors.hpp"
+#include "kinfuse_core/chain.hpp"
+#include "kinfuse_core/config.hpp"
+#include "kinfuse_core/topology.hpp"
+
+namespace kinfuse::core {
+namespace {
+
+// A three-segment chain a - b - c with b carrying two joints; line numbers matter below.
+const char* const kGood = R"(kinfuse_topology: 1
+name: abc
+startup: {still_seconds: 0.5, heading: common}
+switching: {policy: test_root, params: {root: a}}
+segments:
+  - name: a
+    imu: ia
+    root: true
+    model: test_rigid
+    model_params: {points: {j1: [0, 0.2, 0], c: [0, -0.1, 0]}, contact: c}
+    filter: test_oracle
+  - name: b
+    imu: ib
+    model: test_rigid
+    model_params: {points: {j1: [0, -0.2, 0], j2: [0, 0.2, 0]}}
+    filter: test_oracle
+  - name: c
+    imu: ic
+    model: test_rigid
+    model_params: {points: {j2: [0, -0.2, 0]}}
+    filter: test_oracle
+joints:
+  - {name: j1, proximal: b, distal: a, angles: knee_right}
+  - {name: j2, proximal: c, distal: b}
+)";
+
+Topology parse(const std::string& text) {
+  Topology t = parse_topology(parse_config_text(text, "chain.yaml"));
+  check_topology(t);
+  return t;
+}
+
+/// Replaces the first occurrence of `from` in kGood by `to`.
+std::string edit(const std::string& from, const std::string& to) {
+  std::string s = kGood;
+  const auto pos = s.find(from);
+  EXPECT_NE(pos, std::string::npos) << from;
+  return s.replace(pos, from.size(), to);
+}
+
+/// The DataError message of parsing `text` (fails the test if it parses).
+std::string error_of(const std::string& text) {
+  try {
+    parse(text);
+  } catch (const DataError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "no error for:\n" << text;
+  return {};
+}
+
+TEST(Topology, ParsesSegmentsJointsStartupAndSwitching) {
+  const Topology t = parse(kGood);
+  ASSERT_EQ(t.segments.size(), 3u);
+  ASSERT_EQ(t.joints.size(), 2u);
+  EXPECT_EQ(t.name, "abc");
+  EXPECT_DOUBLE_EQ(t.startup.still_seconds, 0.5);
+  EXPECT_EQ(t.startup.heading, HeadingPolicy::kCommon);
+  EXPECT_EQ(t.switching.policy, "test_root");
+  EXPECT_TRUE(t.segments[0].root);
+  EXPECT_FALSE(t.segments[1].root);
+  EXPECT_EQ(t.segments[1].imu, "ib");
+  EXPECT_EQ(t.joints[0].angles, AnglePreset::kKneeRight);
+  EXPECT_EQ(t.joints[1].angles, AnglePreset::kGeneric);
+  EXPECT_EQ(t.segments[1].where, "chain.yaml:12:5");
+  EXPECT_EQ(t.find_segment("c"), 2);
+  EXPECT_EQ(t.find_joint("j2"), 1);
+}
+
+TEST(Topology, CycleIsRejectedNamingTheClosingJoint) {
+  const std::string msg = error_of(std::string(kGood) + "  - {name: j3, proximal: a, distal: c}\n");
+  EXPECT_NE(msg.find("joint 'j3'"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("cycle"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("chain.yaml:25:"), std::string::npos) << msg;
+}
+
+TEST(Topology, UnknownSegmentInJointIsRejected) {
+  const std::string msg = error_of(edit("proximal: c, distal: b", "proximal: c, distal: bb"));
+  EXPECT_NE(msg.find("joint 'j2'"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("unknown segment 'bb'"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("chain.yaml:24:"), std::string::npos) << msg;
+}
+
+TEST(Topology, JointWithoutTwoEndsIsRejected) {
+  const std::string msg = error_of(edit("proximal: c, distal: b", "proximal: c"));
+  EXPECT_NE(msg.find("joint 'j2'"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("two ends"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("chain.yaml:24:"), std::string::npos) << msg;
+}
+
+TEST(Topology, JointToItselfIsRejected) {
+  const std::string msg = error_of(edit("proximal: c, distal: b", "proximal: c, distal: c"));
+  EXPECT_NE(msg.find("joint 'j2'"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("to itself"), std::string::npos) << msg;
+}
+
+TEST(Topology, SegmentWithoutImuSourceIsRejected) {
+  const std::string msg = error_of(edit("    imu: ib\n", ""));
+  EXPECT_NE(msg.find("segment 'b'"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("no IMU source"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("chain.yaml:12:"), std::string::npos) << msg;
+}
+
+TEST(Topology, NoRootCandidateIsRejected) {
+  const std::string msg = error_of(edit("    root: true\n", ""));
+  EXPECT_NE(msg.find("no root candidate"), std::string::npos) << msg;
+}
+
+TEST(Topology, DisconnectedSegmentIsRejected) {
+  const std::string msg = error_of(edit("  - {name: j2, proximal: c, distal: b}\n", ""));
+  EXPECT_NE(msg.find("segment 'c'"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("not joined"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("chain.yaml:17:"), std::string::npos) << msg;
+}
+
+TEST(Topology, DuplicateSegmentNameIsRejected) {
+  const std::string msg = error_of(edit("  - name: c\n", "  - name: b\n"));
+  EXPECT_NE(msg.find("segment 'b'"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("twice"), std::string::npos) << msg;
+}
+
+TEST(Topology, UnknownKeyAndBadValuesAreRejectedWithTheirLine) {
+  std::string msg =
+      error_of(edit("    filter: test_oracle\n  - name: b", "    filtr: x\n  - name: b"));
+  EXPECT_NE(msg.find("unknown key 'filtr'"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("chain.yaml:11:"), std::string::npos) << msg;
+  msg = error_of(edit("root: true", "root: maybe"));
+  EXPECT_NE(msg.find("root must be true or false"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("chain.yaml:8:"), std::string::npos) << msg;
+  msg = error_of(edit("angles: knee_right", "angles: elbow"));
+  EXPECT_NE(msg.find("unknown preset 'elbow'"), std::string::npos) << msg;
+  msg = error_of(edit("heading: common", "heading: north"));
+  EXPECT_NE(msg.find("startup.heading"), std::string::npos) << msg;
+  msg = error_of(edit("kinfuse_topology: 1", "kinfuse_topology: 2"));
+  EXPECT_NE(msg.find("unsupported version"), std::string::npos) << msg;
+}
+
+TEST(Topology, RecordingDescriptionMergesKeyByKey) {
+  Topology t = parse(kGood);
+  apply_description(t, parse_config_text(R"(kinfuse_recording: 1
+body: {height_m: 1.7, mass_kg: 70}
+reference_world: "z up"
+segments:
+  b: {imu: other, model_params: {q_si: [0, 0, 0, 1]}, filter_params: {x: 1}}
+)",
+                                         "desc.yaml"));
+  EXPECT_DOUBLE_EQ(t.body_weight_n(), 70 * kGravity);
+  EXPECT_EQ(t.reference_world, "z up");
+  const SegmentSpec& b = t.segments[1];
+  EXPECT_EQ(b.imu, "other");
+  ASSERT_EQ(b.model_params.size(), 2u);  // points kept, q_si added
+  EXPECT_EQ(b.model_params[0].first, "points");
+  EXPECT_EQ(b.model_params[1].first, "q_si");
+  ASSERT_EQ(b.filter_params.size(), 1u);
+}
+
+TEST(Topology, DescriptionNamingAnUnknownSegmentIsRejected) {
+  Topology t = parse(kGood);
+  try {
+    apply_description(t, parse_config_text("segments:\n  zz: {imu: q}\n", "desc.yaml"));
+    FAIL() << "no error";
+  } catch (const DataError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("'zz'"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("desc.yaml:2:"), std::string::npos) << msg;
+  }
+}
+
+TEST(Topology, OverridesSetNestedParametersAndRejectUnknownSegments) {
+  Topology t = parse(kGood);
+  apply_override(t, parse_override("b.filter_params.q_gyro=0.5"));
+  apply_override(t, parse_override("*.filter=model_ekf"));
+  apply_override(t, parse_override("c.model_params.points.j2=[0, -0.3, 0]"));
+  apply_override(t, parse_override("switching.params.root=b"));
+  apply_override(t, parse_override("startup.still_seconds=2"));
+  apply_override(t, parse_override("joints.j2.angles=hip_left"));
+  ASSERT_EQ(t.segments[1].filter_params.size(), 1u);
+  EXPECT_EQ(t.segments[1].filter_params[0].second.scalar, "0.5");
+  for (const auto& s : t.segments) EXPECT_EQ(s.filter, "model_ekf");
+  const RawValue& points = t.segments[2].model_params[0].second;
+  ASSERT_EQ(points.entries.size(), 1u);
+  EXPECT_EQ(points.entries[0].second.items[1].scalar, "-0.3");
+  EXPECT_EQ(t.switching.params[0].second.scalar, "b");
+  EXPECT_DOUBLE_EQ(t.startup.still_seconds, 2.0);
+  EXPECT_EQ(t.joints[1].angles, AnglePreset::kHipLeft);
+  EXPECT_THROW(apply_override(t, parse_override("zz.imu=q")), DataError);
+  EXPECT_THROW(apply_override(t, parse_override("b.colour=red")), DataError);
+  EXPECT_THROW(apply_override(t, parse_override("b.filter_params=1")), DataError);
+}
+
+TEST(Topology, LayoutWithoutTheImuSourceIsRejectedNamingSegmentAndSources) {
+  const Topology t = parse(kGood);
+  RecordingLayout layout;
+  layout.imu_sources = {"ia", "ic"};
+  try {
+    check_layout(t, layout, "walk.csv");
+    FAIL() << "no error";
+  } catch (const DataError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("segment 'b'"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("'ib' is not in walk.csv"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("ia, ic"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("chain.yaml:12:"), std::string::npos) << msg;
+  }
+  layout.imu_sources = {"ia", "ib", "ic"};
+  EXPECT_NO_THROW(check_layout(t, layout, "walk.csv"));
+}
+
+TEST(Topology, MissingJointCentreIsRejectedWhenTheChainIsBuilt) {
+  const Topology t = parse(edit("points: {j2: [0, -0.2, 0]}", "points: {tip: [0, -0.2, 0]}"));
+  RecordingLayout layout;
+  layout.imu_sources = {"ia", "ib", "ic"};
+  PluginLoader loader({KINFUSE_CHAIN_TEST_PLUGIN_DIR});
+  try {
+    Chain chain(t, layout, loader);
+    FAIL() << "no error";
+  } catch (const DataError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("joint 'j2'"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("segment 'c'"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("no point named 'j2'"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("chain.yaml:17:"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("tip"), std::string::npos) << msg;
+  }
+}
+
+TEST(Topology, ChainPrecomputesOneWalkPerRootCandidate) {
+  const Topology t = parse(edit("    imu: ic\n", "    imu: ic\n    root: true\n"));
+  RecordingLayout layout;
+  layout.imu_sources = {"ia", "ib", "ic"};
+  PluginLoader loader({KINFUSE_CHAIN_TEST_PLUGIN_DIR});
+  Chain chain(t, layout, loader);
+  ASSERT_EQ(chain.root_candidate_count(), 2u);
+  EXPECT_EQ(chain.walk_order(0), (std::vector<std::size_t>{0, 1, 2}));
+  EXPECT_EQ(chain.walk_order(1), (std::vector<std::size_t>{2, 1, 0}));
+  EXPECT_EQ(chain.joint_proximal(0), 1u);
+  EXPECT_EQ(chain.joint_distal(0), 0u);
+}
+
+TEST(JointAngles, PresetsGiveClinicalSignsOnBothSides) {
+  const double d = 20.0 * std::numbers::pi / 180.0;
+  const Quat id = Quat::Identity();
+  auto angles = [&](AnglePreset p, const Quat& dist) {
+    return clinical_joint_angles(id, dist, clinical_signs(p));
+  };
+  const Quat flex(Eigen::AngleAxisd(d, Vec3::UnitZ()));   // distal anterior axis tilts up
+  const Quat back(Eigen::AngleAxisd(-d, Vec3::UnitZ()));  // distal segment swings backwards
+  EXPECT_NEAR(angles(AnglePreset::kHipRight, flex).x(), d, 1e-12);
+  EXPECT_NEAR(angles(AnglePreset::kHipLeft, flex).x(), d, 1e-12);
+  EXPECT_NEAR(angles(AnglePreset::kKneeRight, back).x(), d, 1e-12);
+  EXPECT_NEAR(angles(AnglePreset::kKneeLeft, back).x(), d, 1e-12);
+  EXPECT_NEAR(angles(AnglePreset::kAnkleLeft, flex).x(), d, 1e-12);  // dorsiflexion +
+  // Adduction: the distal end moves towards the midline (-Z on the right, +Z on the left).
+  const Quat to_left(Eigen::AngleAxisd(d, Vec3::UnitX()));
+  const Quat to_right(Eigen::AngleAxisd(-d, Vec3::UnitX()));
+  EXPECT_NEAR(angles(AnglePreset::kHipRight, to_left).y(), d, 1e-12);
+  EXPECT_NEAR(angles(AnglePreset::kHipLeft, to_right).y(), d, 1e-12);
+  EXPECT_NEAR(angles(AnglePreset::kGeneric, to_right).y(), -d, 1e-12);
+  // Internal rotation: mirrored on the left.
+  const Quat rot(Eigen::AngleAxisd(d, Vec3::UnitY()));
+  EXPECT_NEAR(angles(AnglePreset::kHipRight, rot).z(), d, 1e-12);
+  EXPECT_NEAR(angles(AnglePreset::kHipLeft, rot).z(), -d, 1e-12);
+}
+
+}  // namespace
+}  // namespace kinfuse::core
