@@ -65,3 +65,9 @@ if(KINFUSE_BUILD_BENCHMARKS)
 endif()
 
 include(cmake/KinfuseInstall.cmake)
+
+# Everything a run needs and nothing of the tests: the tool and every in-tree plugin
+# (`cmake --build --preset release --target kinfuse_runtime`, used by tools/demo.sh).
+get_property(kinfuse_runtime_plugins GLOBAL PROPERTY KINFUSE_PLUGIN_TARGETS)
+add_custom_target(kinfuse_runtime)
+add_dependencies(kinfuse_runtime kinfuse kinfuse-manifest ${kinfuse_runtime_plugins})

@@ -22,9 +22,9 @@ LoadMonitor::LoadMonitor(const Params& params, std::string owner)
 
 std::vector<ParamSpec> LoadMonitor::parameters() {
   return {
-      param_double("stance_on", 0.05, "", 0.0, 1.0,
+      param_double("stance_on", 0.05, "BW", 0.0, 1.0,
                    "fraction of body weight above which a foot becomes loaded (stance)"),
-      param_double("stance_off", 0.02, "", 0.0, 1.0,
+      param_double("stance_off", 0.02, "BW", 0.0, 1.0,
                    "fraction of body weight below which a loaded foot becomes unloaded (swing)"),
   };
 }

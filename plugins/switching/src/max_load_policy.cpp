@@ -13,7 +13,7 @@ MaxLoadPolicy::MaxLoadPolicy(const Params& params)
 
 std::vector<ParamSpec> MaxLoadPolicy::parameters() {
   std::vector<ParamSpec> specs = LoadMonitor::parameters();
-  specs.push_back(param_double("hysteresis", 0.1, "", 0.0, 2.0,
+  specs.push_back(param_double("hysteresis", 0.1, "BW", 0.0, 2.0,
                                "fraction of body weight by which another foot must carry more "
                                "than the root to take over"));
   return specs;

@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages kinfuse builds and tests with (idempotent; apt-get as root, or
+# through sudo). Skips apt entirely when everything is already there.
+set -euo pipefail
+packages=(build-essential cmake ninja-build ccache pkg-config
+          libeigen3-dev libboost-dev libboost-program-options-dev libboost-filesystem-dev
+          libyaml-cpp-dev libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox chromium)
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]} == 0)); then
+  exit 0
+fi
+echo "kinfuse: installing ${missing[*]}" >&2
+sudo=""
+if [[ $(id -u) -ne 0 ]]; then sudo="sudo"; fi
+export DEBIAN_FRONTEND=noninteractive
+$sudo apt-get update -qq
+$sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
