@@ -1,0 +1,62 @@
+// Plugin `complementary`: Mahony's explicit complementary filter (R. Mahony, T. Hamel,
+// J.-M. Pflimlin, "Nonlinear complementary filters on the special orthogonal group", IEEE Trans.
+// Automatic Control 53(5), 2008, eqs 32-33 there), with proportional gain `kp` and integral
+// (gyro-bias) gain `ki`:
+//   w_mes = v_a x v̂_a [+ heading part of v_m x v̂_m],   w = gyro - b̂ + kp w_mes,
+//   b̂ <- b̂ - ki w_mes dt,   q <- q ⊗ exp(w dt),
+// with v_a the measured up direction and v̂_a = q* [0, 1, 0] q its estimate (segment frame).
+// Option `dynamic_compensation`: before use, the kinematic dynamic acceleration of eq 2,
+// q* E_a1 q + w x (w x r1) + w_dot x r1 (w_dot from the differentiated gyroscope), is subtracted
+// from the accelerometer, so that what remains is -S_g and the filter can run inside the chain.
+// Magnetometer (optional): only the component of v_m x v̂_m along the estimated vertical is used,
+// so the field corrects heading and never inclination. An accelerometer whose (compensated) norm
+// differs from g by more than `acc_gate` is not used (kAccRejected).
+// covariance(): empty (0x0), the filter keeps none.
+#pragma once
+
+#include <vector>
+
+#include "kinfuse/filter.hpp"
+#include "kinfuse/params.hpp"
+#include "kinfuse_filters/common.hpp"
+
+namespace kinfuse::filters {
+
+/// Mahony's complementary filter (see the file comment).
+class Complementary final : public Filter {
+ public:
+  /// Builds from validated parameters (see parameters()).
+  explicit Complementary(const Params& params);
+  /// The parameter declaration.
+  static std::vector<ParamSpec> parameters();
+
+  void initialise(const StillPeriod& still) override;
+  const SegmentEstimate& step(const FilterInput& in) override;
+  const SegmentEstimate& estimate() const override { return estimate_; }
+  Eigen::Map<const Eigen::MatrixXd> covariance() const override {
+    return Eigen::Map<const Eigen::MatrixXd>(nullptr, 0, 0);
+  }
+  Vec3 earth_field() const override { return field_earth_; }
+  bool uses_magnetometer() const override { return use_mag_; }
+
+  /// The integral term's gyro-bias estimate b̂, rad/s.
+  const Vec3& gyro_bias() const { return bias_; }
+
+ private:
+  double kp_, ki_, mag_weight_, acc_gate_, mag_norm_gate_;
+  bool dynamic_compensation_, use_mag_, use_startup_bias_;
+  bool initialised_ = false;
+  Quat q_ = Quat::Identity();
+  Vec3 bias_ = Vec3::Zero();
+  Vec3 startup_bias_ = Vec3::Zero();
+  Vec3 field_earth_{kMissing, kMissing, kMissing};
+  Vec3 field_dir_earth_ = Vec3::UnitX();
+  double field_norm_ = kMissing;
+  Vec3 last_gyr_ = Vec3::Zero();
+  bool have_last_gyr_ = false;
+  Vec3 omega_dot_ = Vec3::Zero();
+  RateDifferentiator differentiator_;
+  SegmentEstimate estimate_;
+};
+
+}  // namespace kinfuse::filters

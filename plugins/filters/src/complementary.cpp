@@ -1,0 +1,138 @@
+// Mahony's explicit complementary filter (see complementary.hpp).
+#include "kinfuse_filters/complementary.hpp"
+
+#include <cmath>
+#include <string>
+
+#include "kinfuse/errors.hpp"
+
+namespace kinfuse::filters {
+
+std::vector<ParamSpec> Complementary::parameters() {
+  return {
+      param_double("kp", 0.5, "1/s", 0.0, 100.0,
+                   "Mahony's proportional gain k_P: rate at which the accelerometer (and "
+                   "magnetometer) pull the estimate; default 0.5 (time constant 2 s, gait)"),
+      param_double("ki", 0.01, "1/s^2", 0.0, 100.0,
+                   "Mahony's integral gain k_I (gyro-bias estimate); default 0.01 (bias "
+                   "converges in tens of seconds, well damped with kp 0.5)"),
+      param_double("mag_weight", 1.0, "1", 0.0, 100.0,
+                   "weight k_m of the heading term relative to the accelerometer term"),
+      param_bool("dynamic_compensation", false,
+                 "subtract S_a1 + w x (w x r1) + w_dot x r1 (eq 2) from the accelerometer "
+                 "before taking it as the gravity direction (to run inside the chain)"),
+      param_double("acc_gate", 3.0, "m/s^2", 0.0, 1e4,
+                   "ignore the accelerometer when its (compensated) norm differs from g by "
+                   "more than this; 0 = off"),
+      param_double("mag_norm_gate", 0.15, "1", 0.0, 10.0,
+                   "ignore the magnetometer when |S_B|/|S_B(0)| - 1 exceeds this; 0 = off"),
+      param_bool("use_magnetometer", true, "correct the heading with the magnetometer"),
+      param_bool("use_startup_bias", true,
+                 "subtract the still-period mean gyro rate (StillPeriod::gyr) from S_w"),
+  };
+}
+
+Complementary::Complementary(const Params& params)
+    : kp_(params.get_double("kp")),
+      ki_(params.get_double("ki")),
+      mag_weight_(params.get_double("mag_weight")),
+      acc_gate_(params.get_double("acc_gate")),
+      mag_norm_gate_(params.get_double("mag_norm_gate")),
+      dynamic_compensation_(params.get_bool("dynamic_compensation")),
+      use_mag_(params.get_bool("use_magnetometer")),
+      use_startup_bias_(params.get_bool("use_startup_bias")) {}
+
+void Complementary::initialise(const StillPeriod& still) {
+  const Startup s = run_startup(still, use_mag_, use_startup_bias_, "complementary");
+  q_ = s.q0;
+  bias_.setZero();
+  startup_bias_ = s.gyro_bias;
+  field_earth_ = s.field_earth;
+  field_norm_ = s.field_norm;
+  field_dir_earth_ = all_finite(field_earth_) ? field_earth_.normalized() : Vec3::UnitX();
+  have_last_gyr_ = false;
+  last_gyr_.setZero();
+  omega_dot_.setZero();
+  differentiator_.reset();
+  initialised_ = true;
+  estimate_ = SegmentEstimate{};
+  estimate_.q = q_;
+  estimate_.specific_force = still.acc;
+}
+
+const SegmentEstimate& Complementary::step(const FilterInput& in) {
+  if (!initialised_) throw UsageError("complementary: step() called before initialise()");
+  const bool mag_active = use_mag_ && all_finite(field_earth_);
+  const InputValidity v = check_input(in, mag_active);
+  FilterDiagnostics& diag = estimate_.diagnostics;
+  diag.flags = v.flags;
+  diag.innovation_norm = 0.0;
+  if (!v.dt_ok) {
+    differentiator_.reset();
+    return estimate_;
+  }
+  Vec3 w = last_gyr_;
+  Vec3 w_mid = last_gyr_;
+  if (v.gyr_ok) {
+    w = in.gyr - startup_bias_;
+    w_mid = have_last_gyr_ ? Vec3(0.5 * (w + last_gyr_)) : w;
+    Vec3 wd;
+    if (differentiator_.update(w, in.dt, &wd)) omega_dot_ = wd;
+    last_gyr_ = w;
+    have_last_gyr_ = true;
+  } else {
+    differentiator_.reset();
+  }
+
+  const Vec3 up_est = rotate_inverse(q_, Vec3::UnitY());  // v̂_a = q* [0,1,0] q
+  const Vec3 a1 = (in.a1_known && all_finite(in.a1_earth)) ? in.a1_earth : Vec3::Zero();
+  const Vec3 r1 = all_finite(in.r1) ? in.r1 : Vec3::Zero();
+  Vec3 w_mes = Vec3::Zero();
+  if (v.acc_ok) {
+    Vec3 g_meas = in.acc;  // -S_g plus the dynamic acceleration (eq 6)
+    if (dynamic_compensation_) {
+      g_meas -= rotate_inverse(q_, a1) + lever_arm_acceleration(w - bias_, omega_dot_, r1);  // eq 2
+    }
+    const double n = g_meas.norm();
+    if (n < 1e-6 || (acc_gate_ > 0.0 && std::abs(n - kGravity) > acc_gate_)) {
+      diag.flags |= kAccRejected;
+    } else {
+      const Vec3 e = (g_meas / n).cross(up_est);  // v_a x v̂_a
+      w_mes += e;
+      diag.innovation_norm += e.squaredNorm();
+    }
+  }
+  if (v.mag_ok) {
+    const double n = in.mag.norm();
+    // Horizontal parts (perpendicular to the estimated vertical) of the measured and the
+    // predicted field directions: their cross product lies along the vertical (heading only).
+    const Vec3 m = in.mag / n;
+    const Vec3 m_est = rotate_inverse(q_, field_dir_earth_);
+    const Vec3 hm = m - m.dot(up_est) * up_est;
+    const Vec3 hm_est = m_est - m_est.dot(up_est) * up_est;
+    if ((mag_norm_gate_ > 0.0 && std::abs(n / field_norm_ - 1.0) > mag_norm_gate_) ||
+        hm.norm() < 0.1 || hm_est.norm() < 0.1) {
+      diag.flags |= kMagRejected;
+    } else {
+      const Vec3 e = mag_weight_ * hm.normalized().cross(hm_est.normalized());
+      w_mes += e;
+      diag.innovation_norm += e.squaredNorm();
+    }
+  }
+  diag.innovation_norm = std::sqrt(diag.innovation_norm);
+
+  bias_ -= ki_ * w_mes * in.dt;  // Mahony eq: b_dot = -k_I w_mes
+  const Vec3 w_corr = w_mid - bias_ + kp_ * w_mes;
+  q_ = (q_ * quat_exp(w_corr * in.dt)).normalized();
+
+  estimate_.q = q_;
+  estimate_.omega = w - bias_;
+  estimate_.omega_dot = omega_dot_;
+  estimate_.specific_force = v.acc_ok ? in.acc
+                                      : Vec3(rotate_inverse(q_, a1 - gravity_earth()) +
+                                             lever_arm_acceleration(w - bias_, omega_dot_, r1));
+  diag.covariance_trace = 0.0;
+  return estimate_;
+}
+
+}  // namespace kinfuse::filters
