@@ -32,7 +32,8 @@ gtest_discover_tests(test_chain_engine DISCOVERY_TIMEOUT 60)
 
 add_executable(test_chain_real test_real_chains.cpp test_bad_recordings.cpp test_step_alloc.cpp)
 target_include_directories(test_chain_real PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(test_chain_real PRIVATE kinfuse_core GTest::gtest_main)
+target_link_libraries(test_chain_real PRIVATE kinfuse_core kinfuse_test_alloc_counter
+  GTest::gtest_main)
 target_compile_definitions(test_chain_real PRIVATE
   KINFUSE_SHARED_DIR="${KINFUSE_SHARED_DIR}"
   KINFUSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

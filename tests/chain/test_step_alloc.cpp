@@ -1,37 +1,14 @@
 // Chain::step() allocates nothing: the 7-segment lower body of configs/lower_body_7.yaml
 // (model_ekf, foot and rigid models, toe_off switching) stepped over synthetic frames with the
-// global operator new counting calls.
+// global operator new counting calls (tests/support).
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cmath>
-#include <cstdlib>
-#include <new>
 
 #include "kinfuse/kinematics.hpp"
 #include "kinfuse_core/chain.hpp"
 #include "kinfuse_core/topology.hpp"
-
-// The replacement operators below pair malloc/free; GCC's inlining check mistakes them for a
-// mismatch once std::allocator code is inlined around them.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-
-namespace {
-std::atomic<long> g_allocations{0};
-std::atomic<bool> g_counting{false};
-}  // namespace
-
-void* operator new(std::size_t n) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
+#include "kinfuse_test/alloc_counter.hpp"
 
 namespace kinfuse::core {
 namespace {
@@ -67,20 +44,16 @@ TEST(StepAllocation, SevenSegmentChainStepAllocatesNothing) {
   still.add(f);
   chain.initialise(still.result(), -0.01);
   // The counter sees allocations made inside the host library (the test has teeth).
-  g_allocations = 0;
-  g_counting = true;
+  long before = kinfuse::testing::allocation_count();
   { StillAccumulator allocates = chain.make_still_accumulator(); }
-  g_counting = false;
-  ASSERT_GT(g_allocations.load(), 0);
+  ASSERT_GT(kinfuse::testing::allocation_count() - before, 0);
   std::size_t switches = 0;
-  g_allocations = 0;
-  g_counting = true;
+  before = kinfuse::testing::allocation_count();
   for (int i = 1; i <= 500; ++i) {
     fill(i);
     if (chain.step(f).switched) ++switches;
   }
-  g_counting = false;
-  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_EQ(kinfuse::testing::allocation_count() - before, 0);
   EXPECT_GE(switches, 2u);  // the walk order changed on the way (both roots were used)
 }
 

@@ -62,10 +62,6 @@ set(KINFUSE_CONFORMANCE_ARGS_kinfuse_segments
   --set "points={hip: [0.01, 0.21, -0.02], knee: [-0.02, -0.19, 0.03]}"
   --set foot.imu_height=0.07 --set foot.origin=hip --set pivot.pivot=hip)
 set(KINFUSE_CONFORMANCE_ARGS_kinfuse_switching --set fixed.root=r_foot)
-# `fixed` keeps one root whatever the loads (for chains without feet): by design it does not
-# follow the loaded foot. Every other check must pass for it.
-set(KINFUSE_CONFORMANCE_EXPECT_FAIL_kinfuse_switching
-  "switching_policy/fixed: names a loaded foot when one is loaded")
 get_property(plugin_targets GLOBAL PROPERTY KINFUSE_PLUGIN_TARGETS)
 foreach(t IN LISTS plugin_targets)
   kinfuse_conformance_test(conformance_${t} $<TARGET_FILE:${t}>

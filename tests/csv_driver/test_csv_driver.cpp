@@ -7,7 +7,7 @@
 #include <numbers>
 #include <sstream>
 
-#include "alloc_counter.hpp"
+#include "kinfuse_test/alloc_counter.hpp"
 #include "csv_test_util.hpp"
 #include "kinfuse/errors.hpp"
 

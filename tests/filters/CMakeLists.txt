@@ -10,8 +10,9 @@ kinfuse_warnings(kinfuse_filters_tests)
 gtest_discover_tests(kinfuse_filters_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 
 # Replaces the global operator new/delete with counting versions: its own executable.
-add_executable(kinfuse_filters_alloc_tests test_no_allocation.cpp counting_allocator.cpp)
+add_executable(kinfuse_filters_alloc_tests test_no_allocation.cpp)
 target_include_directories(kinfuse_filters_alloc_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(kinfuse_filters_alloc_tests PRIVATE kinfuse_filters_impl GTest::gtest_main)
+target_link_libraries(kinfuse_filters_alloc_tests PRIVATE kinfuse_filters_impl
+  kinfuse_test_alloc_counter GTest::gtest_main)
 kinfuse_warnings(kinfuse_filters_alloc_tests)
 gtest_discover_tests(kinfuse_filters_alloc_tests DISCOVERY_TIMEOUT 60)

@@ -3,11 +3,13 @@
 // NaN samples and bad time steps mixed in) between two readings of the counter.
 #include <gtest/gtest.h>
 
-#include "counting_allocator.hpp"
 #include "filter_factory.hpp"
+#include "kinfuse_test/alloc_counter.hpp"
 #include "swing_motion.hpp"
 
 namespace kinfuse::filters::testing {
+
+using kinfuse::testing::allocation_count;
 namespace {
 
 TEST(NoAllocation, CounterSeesAllocations) {

@@ -5,7 +5,7 @@
 
 #include <cmath>
 
-#include "alloc_counter.hpp"
+#include "kinfuse_test/alloc_counter.hpp"
 #include "kinfuse/errors.hpp"
 #include "kinfuse_segments/segment_models.hpp"
 

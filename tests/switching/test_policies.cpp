@@ -6,7 +6,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "alloc_counter.hpp"
+#include "kinfuse_test/alloc_counter.hpp"
 #include "kinfuse/errors.hpp"
 #include "kinfuse_switching/policies.hpp"
 

@@ -1,6 +1,7 @@
 // Counting replacements of the global operator new and delete (every form forwards to malloc /
-// aligned_alloc / free), for the allocation test executable only.
-#include "counting_allocator.hpp"
+// aligned_alloc / free). In its own translation unit, so the compiler never inlines them into a
+// caller and pairs malloc/free across them.
+#include "kinfuse_test/alloc_counter.hpp"
 
 #include <atomic>
 #include <cstdlib>
@@ -27,7 +28,7 @@ void* allocate_aligned(std::size_t n, std::align_val_t align) {
 
 }  // namespace
 
-long kinfuse::filters::testing::allocation_count() {
+long kinfuse::testing::allocation_count() {
   return g_allocations.load();
 }
 
