@@ -111,7 +111,29 @@ std::string case_text(const Case& c) {
          (std::isnan(c.weight) ? ", unknown body weight" : "");
 }
 
+/// For a policy that declares follows_load() == false: the root never changes.
+void check_root_never_changes(const Subject<SwitchingPolicy>& s) {
+  for (const Case& c : kCases) {
+    Run run;
+    if (!run_pattern(s, c.swap, c.weight, &run)) return;
+    for (std::size_t i = 0; i < run.decisions.size(); ++i) {
+      if (run.decisions[i].root != run.decisions[0].root || run.decisions[i].switched) {
+        ADD_FAILURE() << case_text(c) << ": the policy declares a fixed root (follows_load() is "
+                      << "false) but its root changes at t = " << run.pattern[i].t << " s";
+        return;
+      }
+    }
+  }
+}
+
 void check_loaded_foot(const Subject<SwitchingPolicy>& s) {
+  {
+    const auto probe = s.factory(internal::check_params(s.manifest, s.parameters, s.base_params));
+    if (!probe->follows_load()) {
+      check_root_never_changes(s);
+      return;
+    }
+  }
   for (const Case& c : kCases) {
     Run run;
     if (!run_pattern(s, c.swap, c.weight, &run)) return;

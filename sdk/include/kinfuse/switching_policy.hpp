@@ -38,6 +38,11 @@ class KINFUSE_SDK_EXPORT SwitchingPolicy : public Plugin {
   /// One time step: loads[i] is the vertical force on candidate i in N (NaN if it has no load
   /// sensor or the sample is missing). Returns the root for this step. No allocation.
   virtual RootDecision update(double t, std::span<const double> loads) = 0;
+
+  /// True (the default) when the root follows the foot loading. A policy that keeps one root
+  /// whatever the loads (`fixed`, for chains without feet) returns false; the conformance suite
+  /// then checks that its root never changes instead of checking that it follows the loaded foot.
+  virtual bool follows_load() const { return true; }
 };
 
 }  // namespace kinfuse

@@ -133,6 +133,8 @@ class FixedPolicy final : public SwitchingPolicy {
   void configure(const std::vector<std::string>& candidates, double body_weight_n) override;
   /// Always the configured root. No allocation.
   RootDecision update(double t, std::span<const double> loads) override;
+  /// False: the root is the configured one whatever the loads.
+  bool follows_load() const override { return false; }
 
  private:
   LoadMonitor monitor_;
