@@ -9,16 +9,14 @@
 #include "csv_test_util.hpp"
 #include "kinfuse/plugin.hpp"
 #include "kinfuse/sensor_driver.hpp"
+#include "kinfuse_test/module_registry.hpp"
 
 namespace kinfuse {
 namespace {
 
 TEST(CsvDriverRegistry, FactoryBuildsACsvDriverThatReadsARecording) {
-  void* handle = dlopen(KINFUSE_CSV_DRIVER_MODULE, RTLD_NOW | RTLD_LOCAL);
-  ASSERT_NE(handle, nullptr) << dlerror();  // kept open for the process lifetime
-  auto* entry = reinterpret_cast<PluginEntryFn*>(dlsym(handle, kPluginEntrySymbol));
-  ASSERT_NE(entry, nullptr);
-  const PluginLibraryInfo* info = entry();
+  const PluginLibraryInfo* info = testing::load_registry(KINFUSE_CSV_DRIVER_MODULE);
+  ASSERT_NE(info, nullptr) << dlerror();
   EXPECT_STREQ(info->abi_tag, kAbiTag);
   ASSERT_EQ(info->class_count, 1u);
   const PluginClassInfo& csv = info->classes[0];

@@ -8,23 +8,15 @@
 
 #include "kinfuse/plugin.hpp"
 #include "kinfuse/segment_model.hpp"
+#include "kinfuse_test/module_registry.hpp"
 
 namespace kinfuse {
 namespace {
 
 const PluginLibraryInfo* load_registry() {
-  void* handle = dlopen(KINFUSE_SEGMENTS_MODULE, RTLD_NOW | RTLD_LOCAL);
-  if (handle == nullptr) return nullptr;  // kept open for the process lifetime
-  auto* entry = reinterpret_cast<PluginEntryFn*>(dlsym(handle, kPluginEntrySymbol));
-  return entry == nullptr ? nullptr : entry();
+  return testing::load_registry(KINFUSE_SEGMENTS_MODULE);
 }
-
-const PluginClassInfo* find_class(const PluginLibraryInfo& info, const std::string& name) {
-  for (std::size_t i = 0; i < info.class_count; ++i) {
-    if (name == info.classes[i].name) return &info.classes[i];
-  }
-  return nullptr;
-}
+using testing::find_class;
 
 TEST(SegmentsRegistry, ListsRigidFootPivotAsSegmentModels) {
   const PluginLibraryInfo* info = load_registry();
