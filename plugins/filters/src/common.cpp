@@ -3,6 +3,7 @@
 #include <string>
 
 #include "kinfuse/errors.hpp"
+#include "kinfuse/params.hpp"
 
 namespace kinfuse::filters {
 
@@ -55,6 +56,21 @@ double twist_angle(const Quat& q, const Vec3& axis) {
   if (a > M_PI) a -= 2.0 * M_PI;
   if (a < -M_PI) a += 2.0 * M_PI;
   return a;
+}
+
+ParamSpec startup_bias_param() {
+  return param_bool("use_startup_bias", true,
+                    "subtract the still-period mean gyro rate (StillPeriod::gyr) from S_w");
+}
+
+ParamSpec mag_norm_gate_param() {
+  return param_double("mag_norm_gate", 0.15, "1", 0.0, 10.0,
+                      "reject the magnetometer when |S_B|/|S_B(0)| - 1 exceeds this; 0 = off");
+}
+
+ParamSpec ekf_acc_gate_param() {
+  return param_double("acc_gate", 15.0, "m/s^2", 0.0, 1e4,
+                      "reject the accelerometer when |z_a - h_a| exceeds this (impacts); 0 = off");
 }
 
 }  // namespace kinfuse::filters

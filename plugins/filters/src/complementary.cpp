@@ -24,11 +24,9 @@ std::vector<ParamSpec> Complementary::parameters() {
       param_double("acc_gate", 3.0, "m/s^2", 0.0, 1e4,
                    "ignore the accelerometer when its (compensated) norm differs from g by "
                    "more than this; 0 = off"),
-      param_double("mag_norm_gate", 0.15, "1", 0.0, 10.0,
-                   "ignore the magnetometer when |S_B|/|S_B(0)| - 1 exceeds this; 0 = off"),
+      mag_norm_gate_param(),
       param_bool("use_magnetometer", true, "correct the heading with the magnetometer"),
-      param_bool("use_startup_bias", true,
-                 "subtract the still-period mean gyro rate (StillPeriod::gyr) from S_w"),
+      startup_bias_param(),
   };
 }
 

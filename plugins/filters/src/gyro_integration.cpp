@@ -18,8 +18,7 @@ std::vector<ParamSpec> GyroIntegration::parameters() {
       param_bool("use_magnetometer_at_startup", true,
                  "take the initial heading from eq 13 with the still-period field (otherwise "
                  "the segment's X axis projected on the horizontal)"),
-      param_bool("use_startup_bias", true,
-                 "subtract the still-period mean gyro rate (StillPeriod::gyr) from S_w"),
+      startup_bias_param(),
   };
 }
 

@@ -29,17 +29,14 @@ std::vector<ParamSpec> Mekf::parameters() {
       param_double("free_base_acc_noise", 3.0, "m/s^2", 0.0, 100.0,
                    "free base (a1 unknown): a1 is taken as zero and this sigma is added in "
                    "quadrature to acc_noise; default 3 m/s^2, trunk acceleration in walking"),
-      param_double("acc_gate", 15.0, "m/s^2", 0.0, 1e4,
-                   "reject the accelerometer when |z_a - h_a| exceeds this (impacts); 0 = off"),
+      ekf_acc_gate_param(),
       param_double("heading_noise", 0.05, "rad", 1e-6, 10.0,
                    "sigma of the magnetometer heading innovation (eq 14, horizontal part only); "
                    "default 0.05 rad (3 deg, indoor field disturbances)"),
-      param_double("mag_norm_gate", 0.15, "1", 0.0, 10.0,
-                   "reject the magnetometer when |S_B|/|S_B(0)| - 1 exceeds this; 0 = off"),
+      mag_norm_gate_param(),
       param_bool("use_magnetometer", true,
                  "use the heading from eq 14 (and eq 13 at start-up); false: heading drifts"),
-      param_bool("use_startup_bias", true,
-                 "subtract the still-period mean gyro rate (StillPeriod::gyr) from S_w"),
+      startup_bias_param(),
   };
 }
 

@@ -31,13 +31,11 @@ std::vector<ParamSpec> QuatRateEkf::parameter_specs(AccelerometerModel model) {
                          "model error (lever arms, soft tissue, a1 from the chain); default 0.5"
                        : "sigma of the accelerometer rows, gravity-only model: the segment's own "
                          "acceleration is noise; default 1.5 m/s^2 (walking segments)"),
-      param_double("acc_gate", 15.0, "m/s^2", 0.0, 1e4,
-                   "reject the accelerometer when |z_a - h_a| exceeds this (impacts); 0 = off"),
+      ekf_acc_gate_param(),
       param_double("mag_noise", 0.05, "1", 1e-5, 10.0,
                    "sigma of the field-direction rows (eq 14 on S_B/|S_B|), dimensionless; "
                    "default 0.05 (about 3 deg, indoor field disturbances)"),
-      param_double("mag_norm_gate", 0.15, "1", 0.0, 10.0,
-                   "reject the magnetometer when |S_B|/|S_B(0)| - 1 exceeds this; 0 = off"),
+      mag_norm_gate_param(),
       param_double("omega_process_noise", 1.0, "rad/s/sqrt(s)", 1e-6, 1e4,
                    "Q of w beyond w + w_dot dt (eq 17): per step variance this^2 dt"),
       param_double("omega_dot_process_noise", 100.0, "rad/s^2/sqrt(s)", 1e-6, 1e6,
@@ -54,8 +52,7 @@ std::vector<ParamSpec> QuatRateEkf::parameter_specs(AccelerometerModel model) {
                    "½ q_ddot dt^2 (removes the half-sample lag of the Euler step)"),
       param_bool("use_magnetometer", true,
                  "use eq 14 (and eq 13 at start-up); false: inclination only, heading drifts"),
-      param_bool("use_startup_bias", true,
-                 "subtract the still-period mean gyro rate (StillPeriod::gyr) from S_w"),
+      startup_bias_param(),
   };
   if (kin) {
     p.push_back(param_double(

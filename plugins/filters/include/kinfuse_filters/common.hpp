@@ -213,6 +213,16 @@ struct Startup {
 Startup run_startup(const StillPeriod& still, bool use_magnetometer, bool use_gyro_bias,
                     const char* owner);
 
+/// The declaration of `use_startup_bias` (whether run_startup's still-period gyro mean is
+/// subtracted from S_w), shared by every filter.
+ParamSpec startup_bias_param();
+/// The declaration of `mag_norm_gate` (|S_B|/|S_B(0)| - 1 above which a magnetometer sample is
+/// rejected; 0 = off), shared by every filter that reads the magnetometer.
+ParamSpec mag_norm_gate_param();
+/// The declaration of `acc_gate` of the EKFs (|z_a - h_a| above which an accelerometer sample is
+/// rejected as an impact, m/s^2; 0 = off).
+ParamSpec ekf_acc_gate_param();
+
 /// Swing-twist decomposition: the signed rotation angle (rad) of q about the unit axis `axis`.
 double twist_angle(const Quat& q, const Vec3& axis);
 
