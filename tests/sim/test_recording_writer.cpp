@@ -6,6 +6,7 @@
 #include <numbers>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "kinfuse/errors.hpp"
 #include "kinfuse_core/recording_writer.hpp"
@@ -69,7 +70,10 @@ TEST(SimRecordingWriter, WritesHeaderValuesDegreesAndNanForMissing) {
             "r_insole_cop_z_m,r_shank_ref_qw,r_shank_ref_qx,r_shank_ref_qy,r_shank_ref_qz,"
             "r_knee_ref_angle_flex_deg");
   EXPECT_EQ(row, "0.01,0.5,-1.25,2,0,9.81,0,20,-40,0,0,nan,nan,nan,0.5,0.5,0.5,0.5,45");
-  EXPECT_FALSE(fs::exists(dir / "trial.csv.tmp"));
+  // Nothing but the committed file is left (no temporary beside it).
+  std::vector<fs::path> left;
+  for (const auto& e : fs::directory_iterator(dir)) left.push_back(e.path().filename());
+  EXPECT_EQ(left, std::vector<fs::path>{"trial.csv"});
 }
 
 TEST(SimRecordingWriter, LeavesNothingBehindWithoutCommit) {

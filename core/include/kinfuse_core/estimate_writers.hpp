@@ -17,37 +17,10 @@
 #include <string>
 #include <vector>
 
+#include "kinfuse_core/atomic_file.hpp"
 #include "kinfuse_core/chain.hpp"
 
 namespace kinfuse::core {
-
-/// A file written under a temporary name and renamed onto `target` on commit().
-class AtomicFile {
- public:
-  /// Creates `<target>.tmp-<pid>-<n>` in the target's directory; throws DataError naming the
-  /// path if it cannot.
-  explicit AtomicFile(std::filesystem::path target);
-  /// Removes the temporary file unless committed.
-  ~AtomicFile();
-  AtomicFile(const AtomicFile&) = delete;
-  AtomicFile& operator=(const AtomicFile&) = delete;
-
-  /// The open stream (buffered C stdio).
-  std::FILE* stream() { return file_; }
-  /// Flushes, closes and renames onto the target; throws DataError on any I/O failure.
-  void commit();
-  /// Closes and removes the temporary file (idempotent).
-  void discard();
-  /// The final path.
-  const std::filesystem::path& target() const { return target_; }
-  /// The temporary path.
-  const std::filesystem::path& temporary() const { return temp_; }
-
- private:
-  std::filesystem::path target_, temp_;
-  std::FILE* file_ = nullptr;
-  bool committed_ = false;
-};
 
 /// Writes `PREFIX_estimates.csv`.
 class EstimateCsvWriter : public OutputSink {

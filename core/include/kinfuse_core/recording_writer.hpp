@@ -3,7 +3,8 @@
 // insole `<src>_force_n` and `<src>_cop_{x,y,z}_m`, per reference orientation
 // `<src>_ref_q{w,x,y,z}` (scalar first) and the reference scalars (angles given in rad in the
 // Frame are written in degrees when their column name ends in `_deg`). Missing values are `nan`.
-// The file is written to `<path>.tmp` and renamed on commit(): nothing partial is ever left.
+// The file is written through an AtomicFile and renamed on commit(): nothing partial is ever
+// left.
 #pragma once
 
 #include <cstdio>
@@ -13,18 +14,17 @@
 #include <vector>
 
 #include "kinfuse/types.hpp"
+#include "kinfuse_core/atomic_file.hpp"
 
 namespace kinfuse::core {
 
 /// Streams frames of one layout into a wide-CSV recording.
 class RecordingWriter {
  public:
-  /// Opens `<path>.tmp` and writes the header for `layout`. `significant_digits` (6..17) is the
-  /// precision of every number. Throws DataError naming the file if it cannot be created.
+  /// Opens the temporary file and writes the header for `layout`. `significant_digits` (6..17) is
+  /// the precision of every number. Throws DataError naming the file if it cannot be created.
   RecordingWriter(std::filesystem::path path, const RecordingLayout& layout,
                   int significant_digits = 9);
-  /// Removes the temporary file unless commit() succeeded.
-  ~RecordingWriter();
   RecordingWriter(const RecordingWriter&) = delete;
   RecordingWriter& operator=(const RecordingWriter&) = delete;
 
@@ -40,18 +40,15 @@ class RecordingWriter {
  private:
   void put(double value, double factor = 1.0);
   void fail(const std::string& what);
-  std::filesystem::path path_, tmp_;
+  std::filesystem::path path_;
+  AtomicFile file_;  // removes the temporary file unless commit() succeeded
   RecordingLayout layout_;
   std::vector<std::string> columns_;
   std::vector<double> scalar_factor_;  // per reference scalar: rad -> deg or 1
-  std::FILE* file_ = nullptr;
   std::string line_;
   int digits_;
   std::size_t rows_ = 0;
   bool committed_ = false;
 };
-
-/// Writes `text` to `path` through a temporary file and a rename. Throws DataError.
-void write_text_file_atomic(const std::filesystem::path& path, std::string_view text);
 
 }  // namespace kinfuse::core

@@ -3,7 +3,6 @@
 
 #include <unistd.h>
 
-#include <atomic>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -15,8 +14,6 @@ namespace kinfuse::core {
 namespace {
 
 constexpr double kRadToDeg = 180.0 / std::numbers::pi;
-
-std::atomic<unsigned> g_temp_counter{0};  // distinct temporary names within one process
 
 [[noreturn]] void io_fail(const std::filesystem::path& p, const std::string& what) {
   throw DataError("cannot " + what + " '" + p.string() + "': " + std::strerror(errno));
@@ -57,51 +54,6 @@ void copy_file_contents(const std::filesystem::path& from, std::FILE* to,
 }
 
 }  // namespace
-
-// ---------------------------------------------------------------------------------------------
-// AtomicFile
-
-AtomicFile::AtomicFile(std::filesystem::path target) : target_(std::move(target)) {
-  temp_ = target_;
-  temp_ += ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(g_temp_counter++);
-  file_ = std::fopen(temp_.c_str(), "wb");
-  if (!file_) io_fail(temp_, "create");
-}
-
-AtomicFile::~AtomicFile() {
-  discard();
-}
-
-void AtomicFile::commit() {
-  if (committed_) return;
-  if (!file_) throw DataError("'" + target_.string() + "': output already discarded");
-  const bool write_error = std::ferror(file_) != 0;
-  const bool close_error = std::fclose(file_) != 0;
-  file_ = nullptr;
-  if (write_error || close_error) {
-    std::error_code ec;
-    std::filesystem::remove(temp_, ec);
-    io_fail(temp_, "write");
-  }
-  std::error_code ec;
-  std::filesystem::rename(temp_, target_, ec);
-  if (ec) {
-    std::filesystem::remove(temp_, ec);
-    throw DataError("cannot rename '" + temp_.string() + "' to '" + target_.string() +
-                    "': " + ec.message());
-  }
-  committed_ = true;
-}
-
-void AtomicFile::discard() {
-  if (committed_) return;
-  if (file_) {
-    std::fclose(file_);
-    file_ = nullptr;
-  }
-  std::error_code ec;
-  std::filesystem::remove(temp_, ec);
-}
 
 // ---------------------------------------------------------------------------------------------
 // Estimate CSV

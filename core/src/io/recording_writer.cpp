@@ -19,11 +19,9 @@ bool ends_with(std::string_view s, std::string_view suffix) {
 
 RecordingWriter::RecordingWriter(std::filesystem::path path, const RecordingLayout& layout,
                                  int significant_digits)
-    : path_(std::move(path)), layout_(layout), digits_(significant_digits) {
+    : path_(std::move(path)), file_(path_), layout_(layout), digits_(significant_digits) {
   if (digits_ < 6 || digits_ > 17)
     throw ParameterError("significant_digits", "significant_digits must be in 6..17");
-  tmp_ = path_;
-  tmp_ += ".tmp";
   columns_.push_back("t_s");
   static const char* kAxes[3] = {"x", "y", "z"};
   for (const std::string& s : layout_.imu_sources) {
@@ -41,29 +39,19 @@ RecordingWriter::RecordingWriter(std::filesystem::path path, const RecordingLayo
     columns_.push_back(s);
     scalar_factor_.push_back(ends_with(s, "_deg") ? 180.0 / std::numbers::pi : 1.0);
   }
-  file_ = std::fopen(tmp_.c_str(), "wb");
-  if (file_ == nullptr)
-    throw DataError("cannot create recording file '" + tmp_.string() +
-                    "': " + std::generic_category().message(errno));
   line_.reserve(32 * columns_.size());
   for (std::size_t i = 0; i < columns_.size(); ++i) {
     if (i) line_ += ',';
     line_ += columns_[i];
   }
   line_ += '\n';
-  if (std::fwrite(line_.data(), 1, line_.size(), file_) != line_.size()) fail("write header");
-}
-
-RecordingWriter::~RecordingWriter() {
-  if (file_ != nullptr) std::fclose(file_);
-  if (!committed_) {
-    std::error_code ec;
-    std::filesystem::remove(tmp_, ec);
+  if (std::fwrite(line_.data(), 1, line_.size(), file_.stream()) != line_.size()) {
+    fail("write header");
   }
 }
 
 void RecordingWriter::fail(const std::string& what) {
-  throw DataError("recording file '" + tmp_.string() + "': cannot " + what + ": " +
+  throw DataError("recording file '" + file_.temporary().string() + "': cannot " + what + ": " +
                   std::generic_category().message(errno));
 }
 
@@ -80,7 +68,7 @@ void RecordingWriter::put(double value, double factor) {
 }
 
 void RecordingWriter::write(const Frame& f) {
-  if (file_ == nullptr) throw UsageError("RecordingWriter::write after commit");
+  if (committed_) throw UsageError("RecordingWriter::write after commit");
   if (f.imus.size() != layout_.imu_sources.size() ||
       f.insoles.size() != layout_.insole_sources.size() ||
       f.reference_quats.size() != layout_.reference_quats.size() ||
@@ -110,43 +98,14 @@ void RecordingWriter::write(const Frame& f) {
   for (std::size_t i = 0; i < f.reference_scalars.size(); ++i)
     put(f.reference_scalars[i], scalar_factor_[i]);
   line_ += '\n';
-  if (std::fwrite(line_.data(), 1, line_.size(), file_) != line_.size()) fail("write");
+  if (std::fwrite(line_.data(), 1, line_.size(), file_.stream()) != line_.size()) fail("write");
   ++rows_;
 }
 
 void RecordingWriter::commit() {
-  if (file_ == nullptr) throw UsageError("RecordingWriter::commit called twice");
-  const bool ok = std::fflush(file_) == 0;
-  const bool closed = std::fclose(file_) == 0;
-  file_ = nullptr;
-  if (!ok || !closed) fail("flush");
-  std::error_code ec;
-  std::filesystem::rename(tmp_, path_, ec);
-  if (ec)
-    throw DataError("cannot rename '" + tmp_.string() + "' to '" + path_.string() +
-                    "': " + ec.message());
+  if (committed_) throw UsageError("RecordingWriter::commit called twice");
+  file_.commit();
   committed_ = true;
-}
-
-void write_text_file_atomic(const std::filesystem::path& path, std::string_view text) {
-  std::filesystem::path tmp = path;
-  tmp += ".tmp";
-  std::FILE* f = std::fopen(tmp.c_str(), "wb");
-  if (f == nullptr)
-    throw DataError("cannot create '" + tmp.string() +
-                    "': " + std::generic_category().message(errno));
-  const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
-  const bool closed = std::fclose(f) == 0;
-  std::error_code ec;
-  if (!ok || !closed) {
-    std::filesystem::remove(tmp, ec);
-    throw DataError("cannot write '" + tmp.string() + "'");
-  }
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw DataError("cannot rename '" + tmp.string() + "' to '" + path.string() + "'");
-  }
 }
 
 }  // namespace kinfuse::core
