@@ -103,7 +103,7 @@ struct RunOptions {
 struct RunResult {
   std::vector<double> t, error_deg, heading_deg, inclination_deg, dyn_acc;
   std::vector<Quat> q_est;
-  std::uint32_t flags_seen = 0;
+  kinfuse::FilterFlags flags_seen;
 };
 
 /// Heading error: the signed angle about Earth Y of q_est q_true*; inclination error: the angle

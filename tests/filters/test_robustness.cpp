@@ -48,12 +48,15 @@ TEST(Robustness, NanMeasurementsNeverReachTheStateAndAreFlagged) {
       if (p == 3) in.a1_earth.x() = nan;  // a broken upstream segment: accelerometer unusable
       const SegmentEstimate& e = f->step(in);
       ASSERT_TRUE(state_finite(*f)) << name << " at step " << k;
-      const std::uint32_t fl = e.diagnostics.flags;
-      if (p == 0) flagged_gyr += (fl & kGyrMissing) != 0;
-      if (p == 1 || p == 3) flagged_acc += (fl & kAccMissing) != 0;
-      if (p == 2 && f->uses_magnetometer()) flagged_mag += (fl & kMagMissing) != 0;
+      const FilterFlags fl = e.diagnostics.flags;
+      if (p == 0) flagged_gyr += fl.has(FilterFlag::kGyrMissing);
+      if (p == 1 || p == 3) flagged_acc += fl.has(FilterFlag::kAccMissing);
+      if (p == 2 && f->uses_magnetometer()) flagged_mag += fl.has(FilterFlag::kMagMissing);
       if (p > 3) {
-        EXPECT_EQ(fl & (kGyrMissing | kAccMissing | kMagMissing), 0u) << name;
+        EXPECT_FALSE(
+            (fl & (FilterFlag::kGyrMissing | FilterFlag::kAccMissing | FilterFlag::kMagMissing))
+                .any())
+            << name;
       }
       if (p == 1 || p == 3) {
         // Eq 8 input: the modelled specific force where the sample is missing.
@@ -85,7 +88,7 @@ TEST(Robustness, MissingAccelerometerGivesModelledSpecificForce) {
     const Vec3 truth = in.acc;
     in.acc = Vec3::Constant(kMissing);
     const SegmentEstimate& e = f->step(in);
-    EXPECT_TRUE(e.diagnostics.flags & kAccMissing);
+    EXPECT_TRUE(e.diagnostics.flags.has(FilterFlag::kAccMissing));
     EXPECT_LT((e.specific_force - truth).norm(), 0.5) << name;  // eq 2 with the estimate
   }
 }
@@ -100,7 +103,7 @@ TEST(Robustness, BadTimeStepDoesNothingAndIsFlagged) {
     const Quat before = f->estimate().q;
     for (double dt : {0.0, -0.01, kMissing, std::numeric_limits<double>::infinity()}) {
       const SegmentEstimate& e = f->step(input_at(motion, t, dt));
-      EXPECT_TRUE(e.diagnostics.flags & kBadTimeStep) << name;
+      EXPECT_TRUE(e.diagnostics.flags.has(FilterFlag::kBadTimeStep)) << name;
       EXPECT_EQ(e.q.coeffs(), before.coeffs()) << name;
     }
   }
@@ -131,7 +134,7 @@ TEST(Robustness, AccelerometerImpactIsRejectedByTheGateLikeAMissingSample) {
     in.acc += Vec3(40.0, 30.0, 0.0);  // a heel-strike-like spike of 50 m/s^2
     in_missing.acc = Vec3::Constant(kMissing);
     const SegmentEstimate& e = f->step(in);
-    EXPECT_TRUE(e.diagnostics.flags & kAccRejected) << name;
+    EXPECT_TRUE(e.diagnostics.flags.has(FilterFlag::kAccRejected)) << name;
     EXPECT_LT(angle_between(e.q, twin->step(in_missing).q), 1e-12) << name;
   }
 }
@@ -155,7 +158,7 @@ TEST(Robustness, DisturbedMagneticFieldIsRejectedByTheNormGateLikeAMissingSample
       in.mag = 1.5 * in.mag + Vec3(0.0, 0.0, 20.0);  // a nearby ferromagnetic object
       in_missing.mag = Vec3::Constant(kMissing);
       const SegmentEstimate& e = f->step(in);
-      EXPECT_TRUE(e.diagnostics.flags & kMagRejected) << name;
+      EXPECT_TRUE(e.diagnostics.flags.has(FilterFlag::kMagRejected)) << name;
       EXPECT_LT(angle_between(e.q, twin->step(in_missing).q), 1e-12) << name;
     }
   }
@@ -176,7 +179,7 @@ TEST(Robustness, FreeBaseWithUnknownA1StillTracksTheSwing) {
       in.a1_earth = Vec3::Constant(kMissing);  // not even finite: must not matter
       const SegmentEstimate& e = f->step(in);
       if (k > 1000) worst = std::max(worst, angle_between(e.q, motion.at(t).q));
-      ASSERT_EQ(e.diagnostics.flags & kAccMissing, 0u);
+      ASSERT_FALSE(e.diagnostics.flags.has(FilterFlag::kAccMissing));
     }
     EXPECT_LT(worst, 1.0 * kDeg) << name;
   }

@@ -98,6 +98,7 @@ TEST(Startup, StillPeriodGyroMeanIsSubtractedAsBias) {
     auto f = make_filter(name);
     f->initialise(s);
     FilterInput in;
+    in.dt = 0.01;
     in.gyr = s.gyr;
     in.acc = s.acc;
     in.mag = s.mag;

@@ -93,7 +93,7 @@ const SegmentEstimate& Complementary::step(const FilterInput& in) {
     }
     const double n = g_meas.norm();
     if (n < 1e-6 || (acc_gate_ > 0.0 && std::abs(n - kGravity) > acc_gate_)) {
-      diag.flags |= kAccRejected;
+      diag.flags |= FilterFlag::kAccRejected;
     } else {
       const Vec3 e = (g_meas / n).cross(up_est);  // v_a x v̂_a
       w_mes += e;
@@ -110,7 +110,7 @@ const SegmentEstimate& Complementary::step(const FilterInput& in) {
     const Vec3 hm_est = m_est - m_est.dot(up_est) * up_est;
     if ((mag_norm_gate_ > 0.0 && std::abs(n / field_norm_ - 1.0) > mag_norm_gate_) ||
         hm.norm() < 0.1 || hm_est.norm() < 0.1) {
-      diag.flags |= kMagRejected;
+      diag.flags |= FilterFlag::kMagRejected;
     } else {
       const Vec3 e = mag_weight_ * hm.normalized().cross(hm_est.normalized());
       w_mes += e;

@@ -46,7 +46,8 @@ const SegmentEstimate& GyroIntegration::step(const FilterInput& in) {
   if (!initialised_) throw UsageError("gyro_integration: step() called before initialise()");
   const InputValidity v = check_input(in, false);
   FilterDiagnostics& diag = estimate_.diagnostics;
-  diag.flags = v.flags & ~static_cast<std::uint32_t>(kAccMissing);
+  diag.flags = v.flags;
+  diag.flags -= FilterFlag::kAccMissing;
   diag.innovation_norm = 0.0;
   if (!v.dt_ok) {
     differentiator_.reset();
@@ -70,7 +71,7 @@ const SegmentEstimate& GyroIntegration::step(const FilterInput& in) {
   estimate_.omega = w;
   // Eq 8 input: the sample, or the gravity-only model where it is missing.
   estimate_.specific_force = v.acc_ok ? in.acc : rotate_inverse(q_, -gravity_earth());
-  if (!v.acc_ok) diag.flags |= kAccMissing;
+  if (!v.acc_ok) diag.flags |= FilterFlag::kAccMissing;
   diag.covariance_trace = P_.trace();
   return estimate_;
 }

@@ -209,7 +209,7 @@ const SegmentEstimate& Mekf::step(const FilterInput& in) {
   if (v.acc_ok) {
     const Vec3 ya = in.acc - accelerometer_model(q_, w, omega_dot_, a1, r1);
     if (acc_gate_ > 0.0 && ya.norm() > acc_gate_) {
-      diag.flags |= kAccRejected;
+      diag.flags |= FilterFlag::kAccRejected;
     } else {
       const AccJacobian H = accelerometer_jacobian(q_, w, a1, r1);
       double r = acc_noise_ * acc_noise_ + r1.squaredNorm() * omega_dot_var_;
@@ -224,7 +224,7 @@ const SegmentEstimate& Mekf::step(const FilterInput& in) {
     HeadingJacobian Hm;
     if ((mag_norm_gate_ > 0.0 && std::abs(norm / field_norm_ - 1.0) > mag_norm_gate_) ||
         !heading_error(q_, in.mag / norm, field_dir_earth_, &psi, &Hm)) {
-      diag.flags |= kMagRejected;
+      diag.flags |= FilterFlag::kMagRejected;
     } else {
       scalar_update(Hm, -psi, heading_noise_ * heading_noise_, &dx);  // z = 0, h = psi
       innov2 += psi * psi;

@@ -342,7 +342,7 @@ const SegmentEstimate& QuatRateEkf::step(const FilterInput& in) {
   if (v.acc_ok) {
     const Vec3 ya = in.acc - h.segment<3>(6);
     if (acc_gate_ > 0.0 && ya.norm() > acc_gate_) {
-      diag.flags |= kAccRejected;
+      diag.flags |= FilterFlag::kAccRejected;
     } else {
       y.segment<3>(6) = ya;
       double av = acc_noise_ * acc_noise_;
@@ -354,7 +354,7 @@ const SegmentEstimate& QuatRateEkf::step(const FilterInput& in) {
   if (v.mag_ok) {
     const double norm = in.mag.norm();
     if (mag_norm_gate_ > 0.0 && std::abs(norm / field_norm_ - 1.0) > mag_norm_gate_) {
-      diag.flags |= kMagRejected;
+      diag.flags |= FilterFlag::kMagRejected;
     } else {
       y.segment<3>(9) = in.mag / norm - h.segment<3>(9);
       r.segment<3>(9).setConstant(mag_noise_ * mag_noise_);

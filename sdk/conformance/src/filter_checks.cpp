@@ -138,7 +138,8 @@ void check_time_steps(const Subject<Filter>& s) {
     FilterInput in = m.inputs.back();
     in.dt = bad;
     const SegmentEstimate& e = f->step(in);
-    EXPECT_TRUE(e.diagnostics.flags & kBadTimeStep) << "dt = " << bad << " is not flagged";
+    EXPECT_TRUE(e.diagnostics.flags.has(FilterFlag::kBadTimeStep))
+        << "dt = " << bad << " is not flagged";
     EXPECT_TRUE(e.q.coeffs() == before.coeffs())
         << "dt = " << bad << " changed the orientation (the step must do nothing)";
   }
@@ -155,28 +156,30 @@ void check_missing(const Subject<Filter>& s) {
   const Vec3 inf3(INFINITY, 0.0, 0.0);
   for (std::size_t i = 0; i < m.inputs.size(); ++i) {
     FilterInput in = m.inputs[i];
-    std::uint32_t expect = 0;
+    FilterFlags expect;
     std::string what = "a good sample";
     if (i >= 300 && i < 600) {
       switch (i % 6) {
         case 0:
-          in.gyr = nan3, expect = kGyrMissing, what = "a NaN gyroscope sample";
+          in.gyr = nan3, expect = FilterFlag::kGyrMissing, what = "a NaN gyroscope sample";
           break;
         case 1:
-          in.acc = nan3, expect = kAccMissing, what = "a NaN accelerometer sample";
+          in.acc = nan3, expect = FilterFlag::kAccMissing, what = "a NaN accelerometer sample";
           break;
         case 2:
           in.mag = nan3, what = "a NaN magnetometer sample";
-          expect = f->uses_magnetometer() ? std::uint32_t{kMagMissing} : 0u;
+          expect = f->uses_magnetometer() ? FilterFlags(FilterFlag::kMagMissing) : FilterFlags();
           break;
         case 3:
-          in.gyr.y() = kMissing, expect = kGyrMissing, what = "one NaN gyroscope axis";
+          in.gyr.y() = kMissing, expect = FilterFlag::kGyrMissing, what = "one NaN gyroscope axis";
           break;
         case 4:
-          in.acc = inf3, expect = kAccMissing, what = "an infinite accelerometer sample";
+          in.acc = inf3, expect = FilterFlag::kAccMissing,
+          what = "an infinite accelerometer sample";
           break;
         default:
-          in.gyr = in.acc = in.mag = nan3, expect = kGyrMissing | kAccMissing;
+          in.gyr = in.acc = in.mag = nan3,
+          expect = FilterFlag::kGyrMissing | FilterFlag::kAccMissing;
           what = "an all-NaN sample";
           break;
       }
@@ -186,9 +189,9 @@ void check_missing(const Subject<Filter>& s) {
       ADD_FAILURE() << what << " at step " << i << " made the state non-finite";
       return;
     }
-    if ((e.diagnostics.flags & expect) != expect) {
-      ADD_FAILURE() << what << " at step " << i << " is not flagged (flags " << e.diagnostics.flags
-                    << ", expected bits " << expect << ")";
+    if (!e.diagnostics.flags.contains(expect)) {
+      ADD_FAILURE() << what << " at step " << i << " is not flagged (flags "
+                    << e.diagnostics.flags.bits() << ", expected bits " << expect.bits() << ")";
       return;
     }
   }
@@ -290,6 +293,7 @@ void register_checks(const Subject<Filter>& subject) {
   internal::register_common_checks<Filter>(subject, [](const std::shared_ptr<Filter>& f) {
     f->initialise(still_at(Quat::Identity()));
     FilterInput in;
+    in.dt = 0.01;
     in.gyr = Vec3(0.1, 0.2, 0.3);
     in.acc = Vec3(0.0, kGravity, 0.0);
     in.mag = internal::check_earth_field();

@@ -30,7 +30,7 @@ struct StillPeriod {
 
 /// One step's input, everything in the segment frame S except a1 (Earth frame E).
 struct FilterInput {
-  double dt = 0.01;                        ///< time since the previous step, s (> 0)
+  double dt = kMissing;  ///< time since the previous step, s (> 0); NaN until set (kBadTimeStep)
   Vec3 gyr{kMissing, kMissing, kMissing};  ///< S_omega (eq 3), rad/s; NaN = missing
   Vec3 acc{kMissing, kMissing, kMissing};  ///< S_a, specific force (eq 4), m/s^2; NaN = missing
   Vec3 mag{kMissing, kMissing, kMissing};  ///< S_B (eq 5); NaN = missing
@@ -41,31 +41,85 @@ struct FilterInput {
   Vec3 r1{0.0, 0.0, 0.0};        ///< S_r1: entry point to IMU, m (eq 2; eq 28 for a foot root)
 };
 
-/// Bits of FilterDiagnostics::flags.
-enum FilterFlag : std::uint32_t {
-  kGyrMissing = 1u << 0,   ///< the gyroscope sample was NaN/infinite: prediction only
-  kAccMissing = 1u << 1,   ///< the accelerometer sample was NaN/infinite: not used
-  kMagMissing = 1u << 2,   ///< the magnetometer sample was NaN/infinite (or absent): not used
-  kAccRejected = 1u << 3,  ///< the accelerometer innovation failed the plugin's gate
-  kMagRejected = 1u << 4,  ///< the magnetometer innovation failed the plugin's gate
-  kBadTimeStep = 1u << 5,  ///< dt was not positive and finite: the step did nothing
+/// One condition a filter reports about its last step (a bit of FilterFlags).
+enum class FilterFlag : std::uint32_t {
+  kGyrMissing = 1u << 0,     ///< the gyroscope sample was NaN/infinite: prediction only
+  kAccMissing = 1u << 1,     ///< the accelerometer sample was NaN/infinite: not used
+  kMagMissing = 1u << 2,     ///< the magnetometer sample was NaN/infinite (or absent): not used
+  kAccRejected = 1u << 3,    ///< the accelerometer innovation failed the plugin's gate
+  kMagRejected = 1u << 4,    ///< the magnetometer innovation failed the plugin's gate
+  kBadTimeStep = 1u << 5,    ///< dt was not positive and finite: the step did nothing
+  kOutOfRange = 1u << 6,     ///< a sample lay outside its declared physical range:
+                             ///< treated as missing, like NaN
+  kReinitialised = 1u << 7,  ///< the state had become non-finite or absurd and was restarted
+                             ///< from the current samples
+  kMagDisturbed = 1u << 8,   ///< the field failed the plugin's disturbance test (norm, dip):
+                             ///< heading not corrected from the magnetometer in this step
+  kAtRest = 1u << 9,         ///< rest was detected: the gyroscope bias is being estimated
 };
+
+/// A set of FilterFlag values (FilterDiagnostics::flags).
+class FilterFlags {
+ public:
+  constexpr FilterFlags() = default;
+  /// The set holding `f` alone.
+  constexpr FilterFlags(FilterFlag f) : bits_(static_cast<std::uint32_t>(f)) {}  // NOLINT
+  /// True when `f` is in the set.
+  constexpr bool has(FilterFlag f) const { return (bits_ & static_cast<std::uint32_t>(f)) != 0; }
+  /// True when every flag of `other` is in the set.
+  constexpr bool contains(FilterFlags other) const { return (bits_ & other.bits_) == other.bits_; }
+  /// True when the set is not empty.
+  constexpr bool any() const { return bits_ != 0; }
+  /// Adds the flags of `other`.
+  constexpr FilterFlags& operator|=(FilterFlags other) {
+    bits_ |= other.bits_;
+    return *this;
+  }
+  /// Removes the flags of `other`.
+  constexpr FilterFlags& operator-=(FilterFlags other) {
+    bits_ &= ~other.bits_;
+    return *this;
+  }
+  /// The union of two sets.
+  friend constexpr FilterFlags operator|(FilterFlags a, FilterFlags b) { return a |= b; }
+  /// The flags common to both sets.
+  friend constexpr FilterFlags operator&(FilterFlags a, FilterFlags b) {
+    return FilterFlags::from_bits(a.bits_ & b.bits_);
+  }
+  friend constexpr bool operator==(FilterFlags, FilterFlags) = default;
+  /// The raw bits (the values of FilterFlag), for writing to files.
+  constexpr std::uint32_t bits() const { return bits_; }
+  /// The set whose raw bits are `bits`.
+  static constexpr FilterFlags from_bits(std::uint32_t bits) {
+    FilterFlags f;
+    f.bits_ = bits;
+    return f;
+  }
+
+ private:
+  std::uint32_t bits_ = 0;
+};
+
+/// The union of two flags.
+constexpr FilterFlags operator|(FilterFlag a, FilterFlag b) {
+  return FilterFlags(a) | b;
+}
 
 /// What a filter says about its last step.
 struct FilterDiagnostics {
   double innovation_norm = 0.0;   ///< |z - h(x-)| of the measurements used in the last update
   double covariance_trace = 0.0;  ///< trace of the state covariance P after the update
-  std::uint32_t flags = 0;        ///< FilterFlag bits
+  FilterFlags flags;              ///< what happened in the last step
 };
 
 /// A segment's posterior after one step.
 struct SegmentEstimate {
-  Quat q = Quat::Identity();          ///< E_q: segment frame to Earth frame
-  Vec3 omega = Vec3::Zero();          ///< S_omega, rad/s
-  Vec3 omega_dot = Vec3::Zero();      ///< S_omega_dot, rad/s^2
-  Vec3 specific_force = Vec3::Zero(); ///< S_a handed on in eq 8 (the accelerometer sample, or the
-                                      ///< modelled one where the sample was missing), m/s^2
-  FilterDiagnostics diagnostics;      ///< see FilterDiagnostics
+  Quat q = Quat::Identity();           ///< E_q: segment frame to Earth frame
+  Vec3 omega = Vec3::Zero();           ///< S_omega, rad/s
+  Vec3 omega_dot = Vec3::Zero();       ///< S_omega_dot, rad/s^2
+  Vec3 specific_force = Vec3::Zero();  ///< S_a handed on in eq 8 (the accelerometer sample, or the
+                                       ///< modelled one where the sample was missing), m/s^2
+  FilterDiagnostics diagnostics;       ///< see FilterDiagnostics
 };
 
 /// One segment's orientation estimator.

@@ -40,14 +40,14 @@ class TiltFilter final : public Filter {
 
   const SegmentEstimate& step(const FilterInput& in) override {
     if (!started_) throw UsageError("tilt filter: step() before initialise()");
-    est_.diagnostics.flags = kMagMissing;
+    est_.diagnostics.flags = FilterFlag::kMagMissing;
     if (!(in.dt > 0.0) || !std::isfinite(in.dt)) {
-      est_.diagnostics.flags |= kBadTimeStep;
+      est_.diagnostics.flags |= FilterFlag::kBadTimeStep;
       return est_;
     }
     Vec3 w = in.gyr;
     if (!all_finite(w)) {
-      est_.diagnostics.flags |= kGyrMissing;
+      est_.diagnostics.flags |= FilterFlag::kGyrMissing;
       w = Vec3::Zero();
     }
     if (all_finite(in.acc) && in.acc.norm() > 1e-6) {
@@ -57,7 +57,7 @@ class TiltFilter final : public Filter {
       est_.diagnostics.innovation_norm = e.norm();
       est_.specific_force = in.acc;
     } else {
-      est_.diagnostics.flags |= kAccMissing;
+      est_.diagnostics.flags |= FilterFlag::kAccMissing;
     }
     if constexpr (kBroken) {
       // q <- q + q_dot dt, q_dot = 1/2 q [0, w], left off the unit sphere.

@@ -41,13 +41,13 @@ class GyroFilter : public kinfuse::Filter {
 
   const kinfuse::SegmentEstimate& step(const kinfuse::FilterInput& in) override {
     if (!initialised_) throw kinfuse::UsageError("kft_gyro_filter: step() before initialise()");
-    estimate_.diagnostics.flags = 0;
+    estimate_.diagnostics.flags = {};
     if (!(in.dt > 0.0) || !std::isfinite(in.dt)) {
-      estimate_.diagnostics.flags |= kinfuse::kBadTimeStep;
+      estimate_.diagnostics.flags |= kinfuse::FilterFlag::kBadTimeStep;
       return estimate_;
     }
     if (!in.gyr.allFinite()) {
-      estimate_.diagnostics.flags |= kinfuse::kGyrMissing;
+      estimate_.diagnostics.flags |= kinfuse::FilterFlag::kGyrMissing;
       return estimate_;
     }
     const Vec3 rotation = scale_ * in.gyr * in.dt;

@@ -186,13 +186,13 @@ class RateDifferentiator {
   int count_ = 0;
 };
 
-/// Which parts of one FilterInput are usable (finite), as FilterFlag bits.
+/// Which parts of one FilterInput are usable (finite), as FilterFlags.
 struct InputValidity {
-  bool dt_ok = false;       ///< dt positive and finite
-  bool gyr_ok = false;      ///< gyroscope sample finite
-  bool acc_ok = false;      ///< accelerometer sample, a1 and r1 finite
-  bool mag_ok = false;      ///< magnetometer sample finite and non-zero
-  std::uint32_t flags = 0;  ///< kBadTimeStep / kGyrMissing / kAccMissing / kMagMissing
+  bool dt_ok = false;   ///< dt positive and finite
+  bool gyr_ok = false;  ///< gyroscope sample finite
+  bool acc_ok = false;  ///< accelerometer sample, a1 and r1 finite
+  bool mag_ok = false;  ///< magnetometer sample finite and non-zero
+  FilterFlags flags;    ///< kBadTimeStep / kGyrMissing / kAccMissing / kMagMissing
 };
 
 /// Checks one input; `want_mag` false marks the magnetometer as not used (kMagMissing not set).
