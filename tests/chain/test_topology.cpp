@@ -277,5 +277,119 @@ TEST(JointAngles, PresetsGiveClinicalSignsOnBothSides) {
   EXPECT_NEAR(angles(AnglePreset::kHipLeft, rot).z(), -d, 1e-12);
 }
 
+/// The DataError message of applying override `text` to kGood.
+std::string override_error(const std::string& text) {
+  Topology t = parse(kGood);
+  try {
+    apply_override(t, parse_override(text));
+  } catch (const DataError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "no error for --set " << text;
+  return {};
+}
+
+#define EXPECT_HAS(text, part) \
+  EXPECT_NE((text).find(part), std::string::npos) << "missing '" << (part) << "' in: " << (text)
+
+TEST(SegmentKeys, OneTableDrivesParseDescriptionOverrideErrorsAndHelp) {
+  const auto& keys = segment_keys();
+  ASSERT_EQ(keys.size(), 7u);
+  const std::string parse_error = error_of(edit("    imu: ib\n", "    imu: ib\n    colour: red\n"));
+  const std::string desc_error = [] {
+    Topology t = parse(kGood);
+    try {
+      apply_description(t, parse_config_text("segments:\n  b: {colour: red}\n", "d.yaml"));
+    } catch (const DataError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  }();
+  const std::string set_error = override_error("b.colour=red");
+  const std::string help = override_help();
+  for (const SegmentKey& k : keys) {
+    const std::string name(k.name);
+    EXPECT_HAS(parse_error, name);
+    EXPECT_HAS(desc_error, name);
+    EXPECT_HAS(set_error, name);
+    EXPECT_HAS(help, "<segment>." + name);
+    // Every key is settable by --set and merged from a description.
+    Topology t = parse(kGood);
+    const std::string value = k.type == SegmentKeyType::kBool     ? "true"
+                              : k.type == SegmentKeyType::kParams ? "{x: 1}"
+                                                                  : "v";
+    apply_override(t, parse_override("b." + name + "=" + value));
+    apply_description(
+        t, parse_config_text("segments:\n  c: {" + name + ": " + value + "}\n", "d.yaml"));
+  }
+}
+
+TEST(ScalarParsing, BooleansAndNumbersAreReadLikePluginParameters) {
+  // The SDK's parameter parser accepts TRUE / FALSE; the topology used to refuse them.
+  Topology t = parse(edit("    root: true\n", "    root: TRUE\n"));
+  EXPECT_TRUE(t.segments[0].root);
+  apply_override(t, parse_override("b.root=TRUE"));
+  EXPECT_TRUE(t.segments[1].root);
+  apply_override(t, parse_override("b.root=FALSE"));
+  EXPECT_FALSE(t.segments[1].root);
+  EXPECT_HAS(override_error("b.root=maybe"), "true or false");
+  apply_override(t, parse_override("startup.still_seconds=+1.5"));
+  EXPECT_DOUBLE_EQ(t.startup.still_seconds, 1.5);
+  EXPECT_HAS(override_error("startup.still_seconds=.inf"), "finite number");
+  EXPECT_HAS(override_error("startup.still_seconds=abc"), "finite number");
+}
+
+TEST(Overrides, AMapValueReplacesTheWholeParameterMapAsTheDocsSay) {
+  Topology t = parse(kGood);
+  apply_override(t, parse_override("switching.params={root: c}"));
+  ASSERT_EQ(t.switching.params.size(), 1u);
+  EXPECT_EQ(t.switching.params[0].first, "root");
+  EXPECT_EQ(t.switching.params[0].second.scalar, "c");
+  apply_override(t, parse_override("b.filter_params={q_gyro: 0.1, q_acc: 2}"));
+  ASSERT_EQ(t.segments[1].filter_params.size(), 2u);
+  EXPECT_EQ(t.segments[1].filter_params[1].second.scalar, "2");
+  EXPECT_HAS(override_error("switching.params=c"), "switching.params={KEY: VALUE");
+}
+
+TEST(Overrides, ChangingThePolicyDropsTheOldPolicysParametersAndSaysSo) {
+  Topology t = parse(kGood);  // test_root with {root: a}
+  apply_override(t, parse_override("switching.policy=fixed"));
+  EXPECT_EQ(t.switching.policy, "fixed");
+  EXPECT_TRUE(t.switching.params.empty());
+  ASSERT_EQ(t.notes.size(), 1u);
+  EXPECT_HAS(t.notes[0], "test_root");
+  EXPECT_HAS(t.notes[0], "(root)");
+  apply_override(t, parse_override("switching.params.root=b"));
+  apply_override(t, parse_override("switching.policy=fixed"));  // same policy: kept
+  ASSERT_EQ(t.switching.params.size(), 1u);
+  EXPECT_EQ(t.notes.size(), 1u);
+}
+
+TEST(Overrides, UnknownAnglePresetListsThePresets) {
+  const std::string msg = override_error("joints.j1.angles=knee");
+  EXPECT_HAS(msg, "'knee'");
+  for (const char* p : {"hip_right", "knee_right", "knee_left", "ankle_left", "generic"}) {
+    EXPECT_HAS(msg, p);
+  }
+  const std::string unknown_joint = override_error("joints.r_knee.angles=knee_right");
+  EXPECT_HAS(unknown_joint, "j1, j2");
+  EXPECT_HAS(unknown_joint, "knee_right");
+}
+
+TEST(Topology, DriverSectionComesFromTopologyThenDescriptionAndANewNameDropsOldParams) {
+  Topology t =
+      parse(edit("startup:", "driver: {name: csv, params: {time_column: time}}\nstartup:"));
+  EXPECT_EQ(t.driver.name, "csv");
+  ASSERT_EQ(t.driver.params.size(), 1u);
+  apply_description(t, parse_config_text("driver: {params: {description_file: x.yaml}}\n", "d"));
+  EXPECT_EQ(t.driver.params.size(), 2u);
+  apply_override(t, parse_override("driver.name=hdf5"));
+  EXPECT_EQ(t.driver.name, "hdf5");
+  EXPECT_TRUE(t.driver.params.empty());
+  EXPECT_HAS(t.notes.back(), "from csv to hdf5");
+  apply_override(t, parse_override("driver.params.group=/imu"));
+  EXPECT_EQ(t.driver.params.size(), 1u);
+}
+
 }  // namespace
 }  // namespace kinfuse::core

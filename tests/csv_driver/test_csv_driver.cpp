@@ -7,9 +7,9 @@
 #include <numbers>
 #include <sstream>
 
-#include "kinfuse_test/alloc_counter.hpp"
 #include "csv_test_util.hpp"
 #include "kinfuse/errors.hpp"
+#include "kinfuse_test/alloc_counter.hpp"
 
 namespace kinfuse::csv {
 namespace {
@@ -138,21 +138,27 @@ TEST(CsvDriver, TimeColumnParameterSelectsAnotherName) {
   EXPECT_DOUBLE_EQ(frame.t, 0.25);
 }
 
-TEST(CsvDriver, ReturnsDescriptionFileNextToRecording) {
+TEST(CsvDriver, CarriesOnlyTheDescriptionFileItsParameterNames) {
+  // The file beside the recording is the host's business (run assembly: one rule for every
+  // driver), so the driver does not read it; `description_file` is what the driver carries.
   const TempFile csv("t_s,a_gyr_x_rad_s,a_gyr_y_rad_s,a_gyr_z_rad_s\n0,1,2,3\n");
+  const std::string text = "kinfuse_recording: 1\nbody: {height_m: 1.78, mass_kg: 74.0}\n";
+  const std::filesystem::path beside =
+      csv.fs_path().parent_path() / (csv.fs_path().stem().string() + "_description.yaml");
+  {
+    std::ofstream out(beside);
+    out << text;
+  }
   CsvDriver driver = make_driver();
   driver.open(csv.path());
   EXPECT_EQ(driver.recording_description(), "");
-  const std::string text = "kinfuse_recording: 1\nbody: {height_m: 1.78, mass_kg: 74.0}\n";
-  const std::filesystem::path description =
-      csv.fs_path().parent_path() / (csv.fs_path().stem().string() + "_description.yaml");
-  {
-    std::ofstream out(description);
-    out << text;
-  }
-  driver.open(csv.path());
-  EXPECT_EQ(driver.recording_description(), text);
-  std::filesystem::remove(description);
+  std::filesystem::remove(beside);
+
+  const TempFile named(text, "_named.yaml");
+  CsvDriver with_file(validate("csv", CsvDriver::parameters(),
+                               {{"description_file", RawValue::make_scalar(named.path())}}));
+  with_file.open(csv.path());
+  EXPECT_EQ(with_file.recording_description(), text);
 }
 
 TEST(CsvDriver, LineLongerThanTheReadBufferIsReadWhole) {

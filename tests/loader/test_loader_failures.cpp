@@ -2,6 +2,8 @@
 // and a message that names the file, symbol, plugin or versions concerned.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <filesystem>
 
 #include "kinfuse_core/loader.hpp"
@@ -107,13 +109,35 @@ TEST(LoaderFailure, DuplicateNamesAreADuplicatePluginErrorNamingBothManifests) {
   EXPECT_HAS(msg, "libkft_dup_b.so.kinfuse.yaml");
 }
 
-TEST(LoaderFailure, DuplicateAcrossSearchPathsAndThroughAddLibrary) {
-  const std::string msg = message_of<DuplicatePluginError>([] {
-    PluginLoader loader({kRoot / "good", kRoot / "wrong_kind"});
-  });
-  EXPECT_HAS(msg, "'kft_fixed_root'");
-  EXPECT_HAS(msg, "libkft_good.so.kinfuse.yaml");
-  EXPECT_HAS(msg, "wrong_kind.kinfuse.yaml");
+TEST(LoaderSearchPath, FirstPluginOfANameWinsAndLaterOnesAreReportedOnceAsShadowed) {
+  // Like PATH: the earlier directory wins; the later plugin of the same name is not an error.
+  // (wrong_kind's manifest declares the good library's kft_fixed_root as a filter.)
+  PluginLoader loader({kRoot / "good", kRoot / "wrong_kind"});
+  EXPECT_EQ(loader.find("kft_fixed_root").kind, kinfuse::PluginKind::kSwitchingPolicy);
+  ASSERT_EQ(loader.shadowed().size(), 1u);
+  const std::string& note = loader.shadowed()[0];
+  EXPECT_HAS(note, "'kft_fixed_root'");
+  EXPECT_HAS(note, "wrong_kind.kinfuse.yaml");      // the hidden one
+  EXPECT_HAS(note, "libkft_good.so.kinfuse.yaml");  // the winner
+  PluginLoader reversed({kRoot / "wrong_kind", kRoot / "good"});
+  EXPECT_EQ(reversed.find("kft_fixed_root").kind, kinfuse::PluginKind::kFilter);
+  EXPECT_EQ(reversed.shadowed().size(), 1u);
+}
+
+TEST(LoaderSearchPath, TheSameLibraryFoundTwiceIsNoConflictAndNoNote) {
+  // An installed plugin also found through KINFUSE_PLUGIN_PATH: two identical manifests.
+  const fs::path copy = fs::temp_directory_path() / ("kft_copy_" + std::to_string(::getpid()));
+  fs::create_directories(copy);
+  const Manifest good = read_manifest(kRoot / "good" / "libkft_good.so.kinfuse.yaml");
+  write_manifest(good, copy / "libkft_good.so.kinfuse.yaml");
+  PluginLoader loader({kRoot / "good", copy});
+  EXPECT_TRUE(loader.shadowed().empty());
+  EXPECT_EQ(loader.plugins().size(), good.plugins.size());
+  loader.create<kinfuse::SwitchingPolicy>("kft_fixed_root", kinfuse::RawParams{}, "t");
+  fs::remove_all(copy);
+}
+
+TEST(LoaderFailure, TwoLibrariesGivenDirectlyWithOneNameAreADuplicate) {
   PluginLoader loader({kRoot / "wrong_kind"});
   const std::string added = message_of<DuplicatePluginError>([&] {
     loader.add_library(kRoot / "duplicates" / "libkft_dup_a.so");
@@ -121,6 +145,20 @@ TEST(LoaderFailure, DuplicateAcrossSearchPathsAndThroughAddLibrary) {
   });
   EXPECT_HAS(added, "libkft_dup_a.so");
   EXPECT_HAS(added, "libkft_dup_b.so");
+}
+
+TEST(LoaderFailure, APluginOfTheWrongKindOrATypoListsOnlyThatKindWithASuggestion) {
+  PluginLoader loader({kRoot / "good"});
+  const std::string typo = message_of<PluginNotFoundError>([&] {
+    loader.create<kinfuse::Filter>("kft_gyro_filtr", kinfuse::RawParams{}, "filter of seg");
+  });
+  EXPECT_HAS(typo, "filter of seg: ");
+  EXPECT_HAS(typo, "did you mean 'kft_gyro_filter'?");
+  EXPECT_HAS(typo, "known filters: kft_gyro_filter");
+  EXPECT_EQ(typo.find("kft_fixed_root"), std::string::npos) << typo;  // a policy: not listed
+  const std::string far = message_of<PluginNotFoundError>(
+      [&] { loader.create<kinfuse::Filter>("zzzzzzzz", kinfuse::RawParams{}, "f"); });
+  EXPECT_EQ(far.find("did you mean"), std::string::npos) << far;
 }
 
 TEST(LoaderFailure, ManifestKindDisagreeingWithRegistryIsAWrongKindError) {

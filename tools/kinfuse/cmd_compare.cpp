@@ -12,6 +12,7 @@
 #include "kinfuse_core/eval/compare.hpp"
 #include "kinfuse_core/eval/paper.hpp"
 #include "kinfuse_core/eval/report.hpp"
+#include "kinfuse_core/topology.hpp"
 
 namespace kinfuse::cli {
 
@@ -28,24 +29,19 @@ constexpr const char* kUsage =
     "segment orientations against <segment>_ref_q* (or <imu>_ref_q*) after removing one\n"
     "constant rotation, and writes DIR/metrics.csv, DIR/cost.csv and DIR/report.html.\n\n"
     "A variant is a topology file plus overrides, comma separated (commas inside [...] do not\n"
-    "split). Override keys (as `kinfuse run --set`):\n"
-    "  <segment>.filter=NAME            the filter of one segment\n"
-    "  *.filter=NAME                    the filter of every segment (segments.*.filter also "
-    "works)\n"
-    "  <segment>.filter_params.KEY=V    a filter parameter (*. for every segment)\n"
-    "  <segment>.model_params.KEY=V     a segment-model parameter\n"
-    "  <segment>.imu=SOURCE             the IMU source of a segment\n"
-    "  switching.policy=NAME, switching.params.KEY=V, startup.still_seconds=S, startup.heading=H\n"
+    "split), with the keys of `kinfuse run --set` (listed below; segments.*.filter = *.filter).\n"
     "Recording overrides (after FILE) apply to every variant on that recording, e.g. to map a\n"
-    "single-IMU recording onto configs/single_segment.yaml: --recording tstick.csv,*.imu=stick\n\n"
+    "single-IMU recording onto configs/single_segment.yaml: --recording tstick.csv,*.imu=stick\n"
+    "(a recording with exactly one IMU source is mapped onto a one-segment topology by itself).\n"
+    "Per recording also: description=FILE (replaces <trial>_description.yaml beside it, e.g. a\n"
+    "calibration), driver.name=NAME and driver.params.KEY=VALUE (its sensor driver).\n\n"
     "examples:\n"
     "  kinfuse compare --variant model_ekf=configs/lower_body_7.yaml \\\n"
     "      --variant mekf=configs/lower_body_7.yaml,*.filter=mekf \\\n"
     "      --recording sim/treadmill_4kmh_s1.csv --out out/compare\n"
     "  kinfuse compare --variant ekf=configs/single_segment.yaml \\\n"
     "      --recording ../shared/data/broad/02_undisturbed_slow_rotation_B.csv,*.imu=imu \\\n"
-    "      --out out/broad --markdown out/broad/table.md\n\n"
-    "options";
+    "      --out out/broad --markdown out/broad/table.md\n\n";
 
 }  // namespace
 
@@ -56,8 +52,16 @@ int cmd_compare(int argc, char** argv) {
   double skip = 2.0;
   bool no_report = false;
   std::string title = "kinfuse compare";
-  po::options_description opts(kUsage);
+  std::vector<std::string> driver_params;
+  std::string driver_name;
+  po::options_description opts(std::string(kUsage) + "override keys:\n" + core::override_help() +
+                               "\noptions");
   opts.add_options()("help,h", "show this help")(
+      "driver", po::value(&driver_name)->value_name("NAME"),
+      "SensorDriver for every recording (default: the description's or topology's driver:, "
+      "else csv; a recording's driver.name=... wins)")(
+      "driver-param", po::value(&driver_params)->value_name("KEY=VALUE")->composing(),
+      "a driver parameter for every recording (repeatable)")(
       "variant,v", po::value(&variant_texts)->composing(),
       "NAME=CONFIG[,key=value...]: a topology file and overrides (repeatable)")(
       "recording,r", po::value(&recording_texts)->composing(),
@@ -94,6 +98,16 @@ int cmd_compare(int argc, char** argv) {
   try {
     for (const auto& t : variant_texts) variants.push_back(core::eval::parse_variant(t));
     for (const auto& t : recording_texts) recordings.push_back(core::eval::parse_recording(t));
+    // --driver / --driver-param: before each recording's own overrides, which may replace them.
+    std::vector<std::string> driver_overrides;
+    if (!driver_name.empty()) driver_overrides.push_back("driver.name=" + driver_name);
+    for (const auto& p : driver_params) {
+      if (p.find('=') == std::string::npos)
+        throw DataError("--driver-param '" + p + "': expected KEY=VALUE");
+      driver_overrides.push_back("driver.params." + p);
+    }
+    for (auto& r : recordings)
+      r.overrides.insert(r.overrides.begin(), driver_overrides.begin(), driver_overrides.end());
   } catch (const Error& e) {
     std::cerr << "kinfuse compare: " << e.what() << "\n";
     return 2;

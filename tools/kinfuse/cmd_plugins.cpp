@@ -121,6 +121,24 @@ int show_plugin(core::PluginLoader& loader, const std::string& name) {
                or_dash(s.unit), range_text(s), or_dash(s.description)});
   }
   table.print(std::cout);
+  const char* how = nullptr;
+  switch (d.kind) {
+    case PluginKind::kSensorDriver:
+      how = "--driver-param KEY=VALUE (kinfuse run / compare), or driver: {params: {...}}";
+      break;
+    case PluginKind::kFilter:
+      how = "<segment>.filter_params: {...}, or --set <segment>.filter_params.KEY=VALUE";
+      break;
+    case PluginKind::kSegmentModel:
+      how = "<segment>.model_params: {...}, or --set <segment>.model_params.KEY=VALUE";
+      break;
+    case PluginKind::kSwitchingPolicy:
+      how = "switching.params: {...}, or --set switching.params.KEY=VALUE";
+      break;
+    default:
+      break;
+  }
+  if (how != nullptr) std::cout << "\nset with: " << how << "\n";
   return 0;
 }
 
@@ -170,6 +188,9 @@ int cmd_plugins(int argc, char** argv) {
   }
   try {
     core::PluginLoader loader(core::PluginLoader::default_search_paths(extra));
+    for (const std::string& line : loader.shadowed()) {
+      std::cerr << "kinfuse plugins: note: " << line << "\n";
+    }
     return show ? show_plugin(loader, words[1]) : list_plugins(loader);
   } catch (const Error& e) {
     std::cerr << "kinfuse plugins: error: " << e.what() << "\n";

@@ -13,7 +13,7 @@
 #include "kinfuse_core/chain.hpp"
 #include "kinfuse_core/config.hpp"
 #include "kinfuse_core/estimate_writers.hpp"
-#include "kinfuse_core/loader.hpp"
+#include "kinfuse_core/run_assembly.hpp"
 #include "kinfuse_core/topology.hpp"
 
 namespace kinfuse::cli {
@@ -53,23 +53,17 @@ void print_help(std::ostream& os, const po::options_description& opts) {
   os << "usage: kinfuse run --config TOPOLOGY --recording FILE --out PREFIX [options]\n\n"
         "Runs a recording through the kinematic chain the topology describes and writes\n"
         "PREFIX_estimates.csv, PREFIX.mot (joint angles) and PREFIX.sto (orientations).\n"
-        "The recording description <trial>_description.yaml next to FILE is used if it exists\n"
-        "(or --description FILE). Outputs are written completely or not at all.\n\n"
-     << opts
-     << "\nOverrides (--set, repeatable, applied in order):\n"
-        "  <segment>.filter_params.KEY=VALUE   a filter parameter of one segment ('*' = all)\n"
-        "  <segment>.model_params.KEY=VALUE    a segment-model parameter (q_si, points.J, ...)\n"
-        "  <segment>.{imu,insole,root,model,filter}=VALUE\n"
-        "  switching.policy=NAME, switching.params.KEY=VALUE\n"
-        "  startup.still_seconds=S, startup.heading=per_segment|common\n"
-        "  joints.<joint>.angles=PRESET\n";
+        "One recording description is used: --description FILE if given (it replaces the\n"
+        "file beside the recording), else the one the driver carries, else\n"
+        "<trial>_description.yaml next to FILE. Outputs are written completely or not at all.\n\n"
+     << opts << "\nOverrides (--set, repeatable, applied in order):\n"
+     << core::override_help();
 }
-
 }  // namespace
 
 int cmd_run(int argc, char** argv) {
-  std::string config, recording, out, description, driver_name = "csv";
-  std::vector<std::string> overrides, plugin_paths;
+  std::string config, recording, out, description, driver_name;
+  std::vector<std::string> overrides, plugin_paths, driver_params;
   bool quiet = false;
   po::options_description opts("options");
   opts.add_options()("help,h", "show this help")(
@@ -81,10 +75,14 @@ int cmd_run(int argc, char** argv) {
       "set,s", po::value(&overrides)->value_name("KEY=VALUE")->composing(),
       "override a configuration value (see below)")(
       "driver", po::value(&driver_name)->value_name("NAME"),
-      "SensorDriver plugin reading the recording (default csv)")(
+      "SensorDriver plugin reading the recording (default: the description's or topology's "
+      "driver:, else csv)")(
+      "driver-param", po::value(&driver_params)->value_name("KEY=VALUE")->composing(),
+      "a parameter of the driver (repeatable; kinfuse plugins show NAME lists them)")(
       "plugin-path", po::value(&plugin_paths)->value_name("DIR")->composing(),
-      "extra plugin directory (searched after $KINFUSE_PLUGIN_PATH)")(
-      "quiet,q", po::bool_switch(&quiet), "no progress bar and no summary line");
+      "extra plugin directory (searched after $KINFUSE_PLUGIN_PATH and the topology's "
+      "plugin_paths; the first plugin of a name wins)")("quiet,q", po::bool_switch(&quiet),
+                                                        "no progress bar and no summary line");
   po::variables_map vm;
   try {
     po::store(po::command_line_parser(argc, argv).options(opts).run(), vm);
@@ -104,27 +102,20 @@ int cmd_run(int argc, char** argv) {
     return 2;
   }
 
-  // Plugin search path: --plugin-path, then the topology's own plugin_paths.
-  std::vector<fs::path> extra(plugin_paths.begin(), plugin_paths.end());
-  {
-    const core::Topology raw = core::parse_topology(core::load_config_file(config));
-    for (const fs::path& p : raw.plugin_paths) {
-      extra.push_back(p.is_relative() ? fs::path(config).parent_path() / p : p);
-    }
-  }
-  core::PluginLoader loader(core::PluginLoader::default_search_paths(extra));
-
-  // Open the source (header only), then assemble and check the chain before reading data.
-  std::shared_ptr<SensorDriver> driver =
-      loader.create<SensorDriver>(driver_name, RawParams{}, "sensor driver " + driver_name);
-  driver->open(recording);
-  core::TopologyRequest request;
-  request.topology = config;
-  request.recording = fs::path(recording);
-  if (!description.empty()) request.description = fs::path(description);
-  request.overrides = overrides;
-  const core::Topology topology = core::assemble_topology(request, driver->recording_description());
-  core::Chain chain(topology, driver->layout(), loader, recording);
+  // Loader, driver, description, overrides and chain: one assembly (run_assembly.hpp), checked
+  // before any data is read.
+  core::RunInputs inputs;
+  inputs.topology = config;
+  inputs.overrides = overrides;
+  inputs.recording = recording;
+  if (!description.empty()) inputs.description = fs::path(description);
+  inputs.driver = driver_name;
+  inputs.driver_params = driver_params;
+  inputs.plugin_paths.assign(plugin_paths.begin(), plugin_paths.end());
+  core::AssembledRun run = core::assemble_run(inputs);
+  for (const std::string& note : run.notes) std::cerr << "kinfuse run: note: " << note << "\n";
+  core::Chain& chain = *run.chain;
+  SensorDriver* driver = run.driver.get();
 
   const fs::path parent = fs::path(out).parent_path();
   if (!parent.empty()) fs::create_directories(parent);

@@ -10,6 +10,7 @@
 
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <type_traits>
@@ -50,7 +51,8 @@ class PluginNotFoundError : public LoaderError {
  public:
   using LoaderError::LoaderError;
 };
-/// Two manifests (or two classes) declare the same plugin name.
+/// Two manifests of one search directory (or two classes, or two libraries given directly)
+/// declare the same plugin name. Across directories the first one found wins (shadowed()).
 class DuplicatePluginError : public LoaderError {
  public:
   using LoaderError::LoaderError;
@@ -147,8 +149,11 @@ constexpr PluginKind kind_of() {
 class PluginLoader {
  public:
   /// Discovers the manifests in `search_paths` (directories, searched in order; missing ones are
-  /// skipped). Throws ManifestError for a manifest that does not parse and DuplicatePluginError
-  /// when two manifests declare one name.
+  /// skipped). Like PATH, the first plugin of a name wins: a plugin of the same name in a later
+  /// directory is left out and reported once in shadowed(); the same library declared twice
+  /// (identical manifests in two directories) is no conflict. Throws ManifestError for a
+  /// manifest that does not parse and DuplicatePluginError when two manifests of one directory
+  /// declare one name for different libraries.
   explicit PluginLoader(std::vector<std::filesystem::path> search_paths);
   ~PluginLoader();
   PluginLoader(PluginLoader&&) noexcept;
@@ -167,28 +172,45 @@ class PluginLoader {
   const std::vector<PluginDescription>& plugins() const;
   /// The description of `name`; throws PluginNotFoundError listing the known names.
   const PluginDescription& find(std::string_view name) const;
+  /// The message of a failed look-up of `name`: the known plugins (of `kind` only, when given),
+  /// a "did you mean" when one is close, and the directories searched.
+  std::string not_found_message(std::string_view name, std::optional<PluginKind> kind) const;
+  /// One line per plugin hidden by an earlier one of the same name (its manifest and the winner's).
+  const std::vector<std::string>& shadowed() const;
 
   /// Loads a library file directly (not through a manifest) and registers its classes, e.g. for
-  /// `kinfuse conformance path/to/libfoo.so`. Returns their descriptions.
+  /// `kinfuse conformance path/to/libfoo.so`. Its classes replace discovered plugins of the same
+  /// names from other libraries (reported in shadowed()); two libraries given directly with one
+  /// name are a DuplicatePluginError. Returns their descriptions.
   std::vector<PluginDescription> add_library(const std::filesystem::path& library);
 
   /// The parameter declaration of `name` (loads its library).
   std::vector<ParamSpec> parameters(std::string_view name);
 
   /// Creates plugin `name` of kind `kind` from validated params; the pointer keeps the library
-  /// loaded. Throws WrongKindError, FactoryError and the loading errors above.
-  std::shared_ptr<Plugin> create_any(std::string_view name, PluginKind kind, const Params& params);
+  /// loaded. Throws PluginNotFoundError (listing the plugins of that kind, with a "did you
+  /// mean"), WrongKindError, FactoryError and the loading errors above; a ParameterError the
+  /// plugin's constructor throws is passed on with `owner` (e.g. "model pivot of segment seg1
+  /// (file:line)") in front when one is given. Every message starts with `owner` if not empty.
+  std::shared_ptr<Plugin> create_any(std::string_view name, PluginKind kind, const Params& params,
+                                     std::string_view owner = {});
 
   /// Typed creation from validated params.
   template <class T>
-  std::shared_ptr<T> create(std::string_view name, const Params& params) {
-    return std::static_pointer_cast<T>(create_any(name, kind_of<T>(), params));
+  std::shared_ptr<T> create(std::string_view name, const Params& params,
+                            std::string_view owner = {}) {
+    return std::static_pointer_cast<T>(create_any(name, kind_of<T>(), params, owner));
   }
   /// Typed creation from raw configuration values: validates them against the plugin's
   /// declaration first (ParameterError names `owner` and the key).
   template <class T>
   std::shared_ptr<T> create(std::string_view name, const RawParams& raw, std::string_view owner) {
-    return create<T>(name, validate(owner, parameters(name), raw));
+    const PluginDescription* d = nullptr;
+    for (const auto& p : plugins()) {
+      if (p.name == name) d = &p;
+    }
+    if (d == nullptr || d->kind != kind_of<T>()) return create<T>(name, Params{}, owner);  // throws
+    return create<T>(name, validate(owner, parameters(name), raw), owner);
   }
 
  private:

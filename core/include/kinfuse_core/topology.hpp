@@ -7,8 +7,9 @@
 // that every error names the offending entry and its place in the file.
 //
 // Precedence when a run is assembled (lowest first): the topology file; its optional
-// `recording:` section; the description the sensor driver carries; the description file
-// (`--description`, or `<trial>_description.yaml` next to the recording); `--set` overrides.
+// `recording:` section; ONE recording description (chosen by choose_description() in
+// run_assembly.hpp: an explicit file replaces the one beside the recording, never merged);
+// `--set` overrides.
 #pragma once
 
 #include <filesystem>
@@ -94,6 +95,37 @@ struct StartupSpec {
   std::string where;
 };
 
+/// The `driver:` section of a topology or recording description: which SensorDriver reads the
+/// recording, and its parameters (`kinfuse plugins show NAME`). Command-line `--driver` and
+/// `--driver-param` come on top (run_assembly.hpp).
+struct DriverSpec {
+  std::string name;   ///< SensorDriver plugin name; empty = not chosen here (csv by default)
+  RawParams params;   ///< its parameters
+  std::string where;  ///< origin of the name
+};
+
+/// What kind of value a segment key holds.
+enum class SegmentKeyType {
+  kText,    ///< a name (imu, insole, model, filter)
+  kBool,    ///< true / false (root), read by the SDK's parameter parser
+  kParams,  ///< a map of plugin parameters (model_params, filter_params)
+};
+
+/// One key of a segment entry (besides `name`).
+struct SegmentKey {
+  std::string_view name;  ///< as written in YAML and in `--set <segment>.KEY`
+  SegmentKeyType type;
+  std::string_view help;  ///< one line for `--help` and messages
+};
+
+/// The keys of a segment entry, in documentation order: the one table that drives parsing,
+/// description merging, `--set` overrides, the unknown-key errors and override_help().
+const std::vector<SegmentKey>& segment_keys();
+
+/// The `--set` help text (one line per key, from segment_keys() and the other sections), for
+/// `kinfuse run --help` and `kinfuse compare --help`.
+std::string override_help();
+
 /// The `switching:` section.
 struct SwitchingSpec {
   std::string policy = "fixed";  ///< SwitchingPolicy plugin name
@@ -107,6 +139,7 @@ struct Topology {
   std::string description;                          ///< `description:`
   std::vector<std::filesystem::path> plugin_paths;  ///< extra plugin directories (resolved
                                                     ///< relative to the topology file)
+  DriverSpec driver;                                ///< `driver:` (topology, then description)
   StartupSpec startup;
   SwitchingSpec switching;
   std::vector<SegmentSpec> segments;  ///< configuration order
@@ -115,6 +148,9 @@ struct Topology {
   double body_mass_kg = kMissing;     ///< from the recording description, NaN if unknown
   std::string reference_world;        ///< free text from the recording description
   std::string where;                  ///< the file it came from
+  /// Things the user should know that are not errors (parameters of a replaced policy or driver
+  /// dropped, a default mapping applied, a topology entry a description hid): one line each.
+  std::vector<std::string> notes;
 
   /// Index of segment `name`, or -1.
   int find_segment(std::string_view name) const;
@@ -130,7 +166,11 @@ struct Topology {
 /// check_topology().
 Topology parse_topology(const RawValue& root);
 
-/// Reads and parses a topology file, then checks it (check_topology()).
+/// Reads and parses a topology file (once): `where` is the file, relative `plugin_paths` are
+/// resolved against its folder. No graph checks (an IMU source may still come later).
+Topology read_topology(const std::filesystem::path& path);
+
+/// read_topology(), then check_topology().
 Topology load_topology(const std::filesystem::path& path);
 
 /// Merges a recording description (`kinfuse_recording: 1`, or the body of a `recording:`
@@ -143,12 +183,13 @@ void apply_description(Topology& topology, const RawValue& description);
 /// Reads a description file and merges it (apply_description).
 void apply_description_file(Topology& topology, const std::filesystem::path& path);
 
-/// Applies one command-line override (parse_override()). Accepted paths:
-///   `<segment>.{imu,insole,root,model,filter}=v`,
-///   `<segment>.{model_params,filter_params}.k[.k2]=v`,
-///   `*.<...>` (every segment), `switching.policy=v`, `switching.params.k=v`,
-///   `startup.still_seconds=v`, `startup.heading=v`, `joints.<joint>.angles=v`.
-/// Throws DataError naming the override for an unknown segment or key.
+/// Applies one command-line override (parse_override()). Accepted paths (override_help()):
+///   `<segment>.KEY=v` for every key of segment_keys(); for the params keys
+///   `<segment>.model_params.k[.k2]=v` or `<segment>.model_params={k: v}` (replaces the map),
+///   `*.<...>` (every segment), `switching.policy=v` (drops the old policy's params, with a
+///   note), `switching.params.k=v` or `switching.params={k: v}`, `startup.still_seconds=v`,
+///   `startup.heading=v`, `joints.<joint>.angles=v`, `driver.name=v`, `driver.params.k=v`.
+/// Throws DataError naming the override for an unknown segment or key (listing the known ones).
 void apply_override(Topology& topology, const Override& override_value);
 
 /// The structural checks, before any data is read: unique names; every joint with two distinct,
@@ -162,7 +203,7 @@ void check_topology(const Topology& topology);
 void check_layout(const Topology& topology, const RecordingLayout& layout,
                   std::string_view recording_name);
 
-/// Everything `kinfuse run` (and compare) needs to assemble a topology for one recording.
+/// A topology for one recording (the topology half of RunInputs, run_assembly.hpp).
 struct TopologyRequest {
   std::filesystem::path topology;                    ///< the topology file
   std::optional<std::filesystem::path> recording;    ///< the recording (to find its description)
@@ -171,11 +212,13 @@ struct TopologyRequest {
 };
 
 /// `<dir>/<stem>_description.yaml` for a recording `<dir>/<stem>.<ext>`, if that file exists.
+/// (Defined with the description-precedence rule in core/src/run/run_assembly.cpp.)
 std::optional<std::filesystem::path> description_next_to(const std::filesystem::path& recording);
 
-/// Loads the topology, merges the description (explicit one, else the one next to the
-/// recording, else none), then `driver_description` (YAML text a SensorDriver carries; merged
-/// before the file), applies the overrides and checks the result (check_topology()).
+/// Reads the topology, applies the ONE recording description choose_description() picks
+/// (explicit file, else `driver_description` — YAML a SensorDriver carries —, else the file
+/// beside the recording), applies the overrides and checks the result (check_topology()).
+/// Defined in core/src/run/run_assembly.cpp; assemble_run() is the whole run.
 Topology assemble_topology(const TopologyRequest& request,
                            std::string_view driver_description = {});
 

@@ -3,8 +3,8 @@
 #include "kinfuse_core/topology.hpp"
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 #include "kinfuse/errors.hpp"
@@ -13,6 +13,25 @@ namespace kinfuse::core {
 namespace {
 
 using Kind = RawValue::Kind;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+struct PresetName {
+  AnglePreset preset;
+  const char* name;
+};
+constexpr PresetName kPresets[] = {
+    {AnglePreset::kHipRight, "hip_right"},     {AnglePreset::kHipLeft, "hip_left"},
+    {AnglePreset::kKneeRight, "knee_right"},   {AnglePreset::kKneeLeft, "knee_left"},
+    {AnglePreset::kAnkleRight, "ankle_right"}, {AnglePreset::kAnkleLeft, "ankle_left"},
+    {AnglePreset::kGeneric, "generic"},
+};
+
+/// "hip_right, hip_left, ..., generic": every angle preset, for messages and help.
+std::string preset_list() {
+  std::string list;
+  for (const auto& p : kPresets) list += (list.empty() ? "" : ", ") + std::string(p.name);
+  return list;
+}
 
 std::string at(const RawValue& node) {
   return node.where.empty() ? std::string() : " (" + node.where + ")";
@@ -38,24 +57,28 @@ std::string expect_text(const RawValue& node, const std::string& what) {
   return node.scalar;
 }
 
+// Scalars (numbers, booleans) are read by the SDK's parameter parser, the one every plugin
+// parameter goes through, so `--set x.root=TRUE` and `filter_params: {flag: TRUE}` agree.
 double expect_number(const RawValue& node, const std::string& what) {
   const std::string text = expect_text(node, what);
-  double v = 0.0;
-  const char* first = text.data();
-  const char* last = first + text.size();
-  if (first != last && *first == '+') ++first;
-  auto [ptr, ec] = std::from_chars(first, last, v);
-  if (text.empty() || ec != std::errc() || ptr != last || !std::isfinite(v)) {
-    fail(node, what + " must be a finite number, got '" + text + "'");
+  double v = kMissing;
+  try {
+    v = validate(what, {param_double("value", 0.0, "", -kInf, kInf, "")}, {{"value", node}})
+            .get_double("value");
+  } catch (const ParameterError&) {
+    v = kMissing;
   }
+  if (!std::isfinite(v)) fail(node, what + " must be a finite number, got '" + text + "'");
   return v;
 }
 
 bool expect_bool(const RawValue& node, const std::string& what) {
   const std::string text = expect_text(node, what);
-  if (text == "true" || text == "True" || text == "yes" || text == "on") return true;
-  if (text == "false" || text == "False" || text == "no" || text == "off") return false;
-  fail(node, what + " must be true or false, got '" + text + "'");
+  try {
+    return validate(what, {param_bool("value", false, "")}, {{"value", node}}).get_bool("value");
+  } catch (const ParameterError&) {
+    fail(node, what + " must be true or false, got '" + text + "'");
+  }
 }
 
 RawParams expect_params(const RawValue& node, const std::string& what) {
@@ -115,27 +138,122 @@ void put_path(RawParams& params, const std::vector<std::string>& path, std::size
   params.emplace_back(path[from], std::move(child));
 }
 
+/// Sets the driver's name; a change of name drops the parameters given for the old driver.
+void set_driver(DriverSpec& d, const std::string& name, const std::string& because,
+                std::vector<std::string>& notes) {
+  if (!d.name.empty() && name != d.name && !d.params.empty()) {
+    notes.push_back(because + " changes the sensor driver from " + d.name + " to " + name +
+                    ": the parameters given for " + d.name + " are dropped");
+    d.params.clear();
+  }
+  d.name = name;
+}
+
+/// A `driver: {name: NAME, params: {...}}` section (topology or recording description); its
+/// params are merged key by key into what is there for the same driver.
+void parse_driver(const RawValue& node, DriverSpec& d, const std::string& what,
+                  std::vector<std::string>& notes) {
+  if (is_null(node)) return;
+  expect_map(node, what);
+  check_keys(node, {"name", "params"}, what);
+  if (const RawValue* v = find_child(node, "name")) {
+    set_driver(d, expect_text(*v, what + ".name"), what + " (" + node.where + ")", notes);
+    d.where = v->where;
+  }
+  if (const RawValue* v = find_child(node, "params")) {
+    for (auto& [k, val] : expect_params(*v, what + ".params")) put(d.params, k, val);
+  }
+}
+
+// The one table of segment keys: parse, merge (recording description), override, the
+// known-keys errors and the `--set` help text are all driven by it.
+struct SegmentField {
+  SegmentKey key;
+  std::string SegmentSpec::*text = nullptr;
+  bool SegmentSpec::*flag = nullptr;
+  RawParams SegmentSpec::*params = nullptr;
+};
+
+const SegmentField kSegmentFields[] = {
+    {{"imu", SegmentKeyType::kText, "IMU source (columns <imu>_gyr_x_rad_s ...)"},
+     &SegmentSpec::imu},
+    {{"insole", SegmentKeyType::kText, "insole source (force, COP) of the segment's contact"},
+     &SegmentSpec::insole},
+    {{"root", SegmentKeyType::kBool, "true: the segment may act as root"},
+     nullptr,
+     &SegmentSpec::root},
+    {{"model", SegmentKeyType::kText, "SegmentModel plugin (rigid, foot, pivot, ...)"},
+     &SegmentSpec::model},
+    {{"model_params", SegmentKeyType::kParams,
+      "segment-model parameters (q_si, points.J, ...); nested keys or a {map}"},
+     nullptr,
+     nullptr,
+     &SegmentSpec::model_params},
+    {{"filter", SegmentKeyType::kText, "Filter plugin (model_ekf, mekf, ...)"},
+     &SegmentSpec::filter},
+    {{"filter_params", SegmentKeyType::kParams,
+      "filter parameters (kinfuse plugins show NAME); nested keys or a {map}"},
+     nullptr,
+     nullptr,
+     &SegmentSpec::filter_params},
+};
+
+const SegmentField* find_field(std::string_view key) {
+  for (const auto& f : kSegmentFields) {
+    if (f.key.name == key) return &f;
+  }
+  return nullptr;
+}
+
+std::string field_list() {
+  std::string list;
+  for (const auto& f : kSegmentFields) list += (list.empty() ? "" : ", ") + std::string(f.key.name);
+  return list;
+}
+
+/// An unknown key of a segment entry: the error lists the table's keys (and `name` if allowed).
+void check_segment_keys(const RawValue& map, bool with_name, const std::string& what) {
+  for (const auto& [key, value] : map.entries) {
+    if ((with_name && key == "name") || find_field(key) != nullptr) continue;
+    fail(value, what + ": unknown key '" + key + "' (known: " + (with_name ? "name, " : "") +
+                    field_list() + ")");
+  }
+}
+
+/// Sets one field from a configuration value. `merge_params`: params are merged key by key (a
+/// recording description); otherwise they replace the whole map (a topology entry, `{...}`).
+void set_field(SegmentSpec& s, const SegmentField& f, const RawValue& value,
+               const std::string& what, bool merge_params) {
+  switch (f.key.type) {
+    case SegmentKeyType::kText:
+      s.*f.text = expect_text(value, what);
+      return;
+    case SegmentKeyType::kBool:
+      s.*f.flag = expect_bool(value, what);
+      return;
+    case SegmentKeyType::kParams:
+      if (!merge_params) {
+        s.*f.params = expect_params(value, what);
+        return;
+      }
+      for (auto& [k, v] : expect_params(value, what)) put(s.*f.params, k, v);
+      return;
+  }
+}
+
 SegmentSpec parse_segment(const RawValue& node, std::size_t index) {
   const std::string what = "segments[" + std::to_string(index) + "]";
   expect_map(node, what);
-  check_keys(node,
-             {"name", "imu", "insole", "root", "model", "model_params", "filter", "filter_params"},
-             what);
+  check_segment_keys(node, true, what);
   SegmentSpec s;
   s.where = node.where;
   s.name = expect_text(require(node, "name", what), what + ".name");
   if (s.name.empty()) fail(node, what + ": empty segment name");
   const std::string seg = "segment '" + s.name + "'";
-  if (const RawValue* v = find_child(node, "imu")) s.imu = expect_text(*v, seg + ".imu");
-  if (const RawValue* v = find_child(node, "insole")) s.insole = expect_text(*v, seg + ".insole");
-  if (const RawValue* v = find_child(node, "root")) s.root = expect_bool(*v, seg + ".root");
-  if (const RawValue* v = find_child(node, "model")) s.model = expect_text(*v, seg + ".model");
-  if (const RawValue* v = find_child(node, "model_params")) {
-    s.model_params = expect_params(*v, seg + ".model_params");
-  }
-  if (const RawValue* v = find_child(node, "filter")) s.filter = expect_text(*v, seg + ".filter");
-  if (const RawValue* v = find_child(node, "filter_params")) {
-    s.filter_params = expect_params(*v, seg + ".filter_params");
+  for (const auto& f : kSegmentFields) {
+    if (const RawValue* v = find_child(node, f.key.name)) {
+      set_field(s, f, *v, seg + "." + std::string(f.key.name), false);
+    }
   }
   return s;
 }
@@ -156,9 +274,7 @@ JointSpec parse_joint(const RawValue& node, std::size_t index) {
   if (const RawValue* v = find_child(node, "angles")) {
     const std::string text = expect_text(*v, joint + ".angles");
     if (!parse_angle_preset(text, &j.angles)) {
-      fail(*v, joint + ".angles: unknown preset '" + text +
-                   "' (hip_right, hip_left, knee_right, knee_left, ankle_right, ankle_left, "
-                   "generic)");
+      fail(*v, joint + ".angles: unknown preset '" + text + "' (" + preset_list() + ")");
     }
   }
   return j;
@@ -203,18 +319,11 @@ void parse_switching(const RawValue& node, SwitchingSpec& switching) {
 void merge_segment(SegmentSpec& s, const RawValue& node) {
   const std::string what = "recording description, segment '" + s.name + "'";
   expect_map(node, what);
-  check_keys(node, {"imu", "insole", "root", "model", "model_params", "filter", "filter_params"},
-             what);
-  if (const RawValue* v = find_child(node, "imu")) s.imu = expect_text(*v, what + ".imu");
-  if (const RawValue* v = find_child(node, "insole")) s.insole = expect_text(*v, what + ".insole");
-  if (const RawValue* v = find_child(node, "root")) s.root = expect_bool(*v, what + ".root");
-  if (const RawValue* v = find_child(node, "model")) s.model = expect_text(*v, what + ".model");
-  if (const RawValue* v = find_child(node, "filter")) s.filter = expect_text(*v, what + ".filter");
-  if (const RawValue* v = find_child(node, "model_params")) {
-    for (auto& [k, val] : expect_params(*v, what + ".model_params")) put(s.model_params, k, val);
-  }
-  if (const RawValue* v = find_child(node, "filter_params")) {
-    for (auto& [k, val] : expect_params(*v, what + ".filter_params")) put(s.filter_params, k, val);
+  check_segment_keys(node, false, what);
+  for (const auto& f : kSegmentFields) {
+    if (const RawValue* v = find_child(node, f.key.name)) {
+      set_field(s, f, *v, what + "." + std::string(f.key.name), true);
+    }
   }
 }
 
@@ -239,19 +348,6 @@ std::string join_path(const std::vector<std::string>& path) {
 const char* to_string(HeadingPolicy policy) {
   return policy == HeadingPolicy::kCommon ? "common" : "per_segment";
 }
-
-namespace {
-struct PresetName {
-  AnglePreset preset;
-  const char* name;
-};
-constexpr PresetName kPresets[] = {
-    {AnglePreset::kHipRight, "hip_right"},     {AnglePreset::kHipLeft, "hip_left"},
-    {AnglePreset::kKneeRight, "knee_right"},   {AnglePreset::kKneeLeft, "knee_left"},
-    {AnglePreset::kAnkleRight, "ankle_right"}, {AnglePreset::kAnkleLeft, "ankle_left"},
-    {AnglePreset::kGeneric, "generic"},
-};
-}  // namespace
 
 bool parse_angle_preset(std::string_view text, AnglePreset* preset) {
   for (const auto& p : kPresets) {
@@ -306,8 +402,8 @@ double Topology::body_weight_n() const {
 Topology parse_topology(const RawValue& root) {
   expect_map(root, "a topology file");
   check_keys(root,
-             {"kinfuse_topology", "name", "description", "plugin_paths", "startup", "switching",
-              "segments", "joints", "recording"},
+             {"kinfuse_topology", "name", "description", "plugin_paths", "driver", "startup",
+              "switching", "segments", "joints", "recording"},
              "topology");
   const RawValue& version = require(root, "kinfuse_topology", "a topology file");
   if (expect_text(version, "kinfuse_topology") != "1") {
@@ -326,6 +422,7 @@ Topology parse_topology(const RawValue& root) {
         t.plugin_paths.emplace_back(expect_text(item, "plugin_paths[]"));
     }
   }
+  if (const RawValue* v = find_child(root, "driver")) parse_driver(*v, t.driver, "driver", t.notes);
   if (const RawValue* v = find_child(root, "startup")) parse_startup(*v, t.startup);
   if (const RawValue* v = find_child(root, "switching")) parse_switching(*v, t.switching);
   const RawValue& segments = require(root, "segments", "a topology file");
@@ -345,20 +442,28 @@ Topology parse_topology(const RawValue& root) {
   return t;
 }
 
-Topology load_topology(const std::filesystem::path& path) {
+Topology read_topology(const std::filesystem::path& path) {
   Topology t = parse_topology(load_config_file(path));
   if (t.where.empty()) t.where = path.string();
   for (auto& p : t.plugin_paths) {
     if (p.is_relative()) p = path.parent_path() / p;
   }
+  return t;
+}
+
+Topology load_topology(const std::filesystem::path& path) {
+  Topology t = read_topology(path);
   check_topology(t);
   return t;
 }
 
 void apply_description(Topology& t, const RawValue& d) {
   expect_map(d, "a recording description");
-  check_keys(d, {"kinfuse_recording", "body", "reference_world", "segments"},
+  check_keys(d, {"kinfuse_recording", "body", "reference_world", "driver", "segments"},
              "recording description");
+  if (const RawValue* v = find_child(d, "driver")) {
+    parse_driver(*v, t.driver, "recording description driver", t.notes);
+  }
   if (const RawValue* v = find_child(d, "kinfuse_recording")) {
     if (expect_text(*v, "kinfuse_recording") != "1") {
       fail(*v, "kinfuse_recording: unsupported version '" + v->scalar + "' (expected 1)");
@@ -397,44 +502,111 @@ void apply_description_file(Topology& t, const std::filesystem::path& path) {
 
 namespace {
 
+/// `<prefix>.params=` (or `<segment>.filter_params=`): a `{map}` replaces the whole map, a
+/// nested key (`...params.K[.K2]=v`) sets one entry.
+void override_params(RawParams& params, const Override& o, std::size_t from,
+                     const std::string& text) {
+  if (o.path.size() > from) {
+    put_path(params, o.path, from, o.value);
+    return;
+  }
+  if (o.value.kind == Kind::kMap) {
+    params = o.value.entries;
+    return;
+  }
+  fail(o.value, "override '" + text + "' needs a parameter name (" + text +
+                    ".KEY=VALUE) or a map (" + text + "={KEY: VALUE, ...})");
+}
+
 void apply_segment_override(SegmentSpec& s, const Override& o, const std::string& text) {
   const auto& path = o.path;
   const std::string& key = path[1];
-  const bool scalar_key =
-      key == "imu" || key == "insole" || key == "root" || key == "model" || key == "filter";
-  if (scalar_key) {
-    if (path.size() != 2) fail(o.value, "override '" + text + "': '" + key + "' has no sub-keys");
-    if (key == "imu") s.imu = expect_text(o.value, text);
-    if (key == "insole") s.insole = expect_text(o.value, text);
-    if (key == "root") s.root = expect_bool(o.value, text);
-    if (key == "model") s.model = expect_text(o.value, text);
-    if (key == "filter") s.filter = expect_text(o.value, text);
+  const SegmentField* f = find_field(key);
+  if (f == nullptr) {
+    fail(o.value, "override '" + text + "': unknown segment key '" + key +
+                      "' (known: " + field_list() + ")");
+  }
+  if (f->key.type == SegmentKeyType::kParams) {
+    override_params(s.*f->params, o, 2, text);
     return;
   }
-  if (key == "model_params" || key == "filter_params") {
-    if (path.size() < 3) fail(o.value, "override '" + text + "' needs a parameter name");
-    put_path(key == "model_params" ? s.model_params : s.filter_params, path, 2, o.value);
-    return;
+  if (path.size() != 2) fail(o.value, "override '" + text + "': '" + key + "' has no sub-keys");
+  set_field(s, *f, o.value, text, false);
+}
+
+void set_policy(Topology& t, const std::string& policy, const std::string& because) {
+  if (policy != t.switching.policy && !t.switching.params.empty()) {
+    std::string keys;
+    for (const auto& [k, v] : t.switching.params) keys += (keys.empty() ? "" : ", ") + k;
+    t.notes.push_back(because + " changes the switching policy from " + t.switching.policy +
+                      " to " + policy + ": the parameters of " + t.switching.policy + " (" + keys +
+                      ") are dropped; give the new policy's with switching.params.KEY=VALUE");
+    t.switching.params.clear();
   }
-  fail(o.value, "override '" + text + "': unknown segment key '" + key +
-                    "' (imu, insole, root, model, filter, model_params.K, filter_params.K)");
+  t.switching.policy = policy;
 }
 
 }  // namespace
 
+const std::vector<SegmentKey>& segment_keys() {
+  static const std::vector<SegmentKey> keys = [] {
+    std::vector<SegmentKey> out;
+    for (const auto& f : kSegmentFields) out.push_back(f.key);
+    return out;
+  }();
+  return keys;
+}
+
+std::string override_help() {
+  std::string out;
+  auto line = [&](const std::string& key, std::string_view what) {
+    std::string l = "  " + key;
+    if (l.size() < 40) l.resize(40, ' ');
+    out += l + " " + std::string(what) + "\n";
+  };
+  for (const auto& f : kSegmentFields) {
+    const std::string name(f.key.name);
+    line(f.key.type == SegmentKeyType::kParams ? "<segment>." + name + ".KEY=VALUE"
+                                               : "<segment>." + name + "=VALUE",
+         f.key.help);
+  }
+  line("*.KEY...=VALUE", "the same for every segment");
+  line("switching.policy=NAME", "the switching policy (its old parameters are dropped)");
+  line("switching.params.KEY=VALUE", "a policy parameter (or switching.params={KEY: VALUE})");
+  line("startup.still_seconds=S", "initial still period, s");
+  line("startup.heading=per_segment|common", "start-up heading policy");
+  line("joints.<joint>.angles=PRESET", preset_list());
+  line("driver.name=NAME, driver.params.KEY=V", "the sensor driver (as --driver, --driver-param)");
+  return out;
+}
+
 void apply_override(Topology& t, const Override& o) {
   const std::string text = join_path(o.path);
   if (o.path.size() < 2) {
-    fail(o.value, "override '" + text + "' must be <segment>.<key>=value, switching.*, startup.*");
+    fail(o.value,
+         "override '" + text +
+             "' must be <segment>.<key>=value, switching.*, startup.*, joints.*, driver.*");
   }
   const std::string& head = o.path[0];
   if (head == "switching") {
     if (o.path[1] == "policy" && o.path.size() == 2) {
-      t.switching.policy = expect_text(o.value, text);
-    } else if (o.path[1] == "params" && o.path.size() >= 3) {
-      put_path(t.switching.params, o.path, 2, o.value);
+      set_policy(t, expect_text(o.value, text), "override '" + text + "'");
+    } else if (o.path[1] == "params") {
+      override_params(t.switching.params, o, 2, text);
     } else {
-      fail(o.value, "override '" + text + "': use switching.policy or switching.params.K");
+      fail(o.value, "override '" + text +
+                        "': use switching.policy=NAME, switching.params.KEY=VALUE or "
+                        "switching.params={KEY: VALUE}");
+    }
+    return;
+  }
+  if (head == "driver") {
+    if (o.path[1] == "name" && o.path.size() == 2) {
+      set_driver(t.driver, expect_text(o.value, text), "override '" + text + "'", t.notes);
+    } else if (o.path[1] == "params") {
+      override_params(t.driver.params, o, 2, text);
+    } else {
+      fail(o.value, "override '" + text + "': use driver.name=NAME or driver.params.KEY=VALUE");
     }
     return;
   }
@@ -450,10 +622,16 @@ void apply_override(Topology& t, const Override& o) {
   }
   if (head == "joints") {
     const int j = o.path.size() == 3 && o.path[2] == "angles" ? t.find_joint(o.path[1]) : -1;
-    if (j < 0) fail(o.value, "override '" + text + "': use joints.<known joint>.angles");
+    if (j < 0) {
+      std::string joints;
+      for (const auto& jt : t.joints) joints += (joints.empty() ? "" : ", ") + jt.name;
+      fail(o.value, "override '" + text + "': use joints.<joint>.angles=PRESET (joints: " +
+                        (joints.empty() ? "none" : joints) + "; presets: " + preset_list() + ")");
+    }
     const std::string v = expect_text(o.value, text);
     if (!parse_angle_preset(v, &t.joints[static_cast<std::size_t>(j)].angles)) {
-      fail(o.value, "override '" + text + "': unknown angle preset '" + v + "'");
+      fail(o.value, "override '" + text + "': unknown angle preset '" + v +
+                        "' (presets: " + preset_list() + ")");
     }
     return;
   }
@@ -463,8 +641,8 @@ void apply_override(Topology& t, const Override& o) {
   }
   const int s = t.find_segment(head);
   if (s < 0) {
-    fail(o.value, "override '" + text + "': unknown segment '" + head +
-                      "' (segments: " + segment_list(t) + "; or *, switching, startup, joints)");
+    fail(o.value, "override '" + text + "': unknown segment '" + head + "' (segments: " +
+                      segment_list(t) + "; or *, switching, startup, joints, driver)");
   }
   apply_segment_override(t.segments[static_cast<std::size_t>(s)], o, text);
 }
@@ -562,31 +740,6 @@ void check_layout(const Topology& t, const RecordingLayout& layout,
       }
     }
   }
-}
-
-std::optional<std::filesystem::path> description_next_to(const std::filesystem::path& recording) {
-  std::filesystem::path p =
-      recording.parent_path() / (recording.stem().string() + "_description.yaml");
-  std::error_code ec;
-  if (std::filesystem::is_regular_file(p, ec)) return p;
-  return std::nullopt;
-}
-
-Topology assemble_topology(const TopologyRequest& request, std::string_view driver_description) {
-  Topology t = parse_topology(load_config_file(request.topology));
-  if (t.where.empty()) t.where = request.topology.string();
-  for (auto& p : t.plugin_paths) {
-    if (p.is_relative()) p = request.topology.parent_path() / p;
-  }
-  if (!driver_description.empty()) {
-    apply_description(t, parse_config_text(driver_description, "<driver description>"));
-  }
-  std::optional<std::filesystem::path> desc = request.description;
-  if (!desc && request.recording) desc = description_next_to(*request.recording);
-  if (desc) apply_description_file(t, *desc);
-  for (const std::string& text : request.overrides) apply_override(t, parse_override(text));
-  check_topology(t);
-  return t;
 }
 
 }  // namespace kinfuse::core

@@ -15,6 +15,7 @@
 #include "kinfuse_core/estimate_writers.hpp"
 #include "kinfuse_core/eval/alignment.hpp"
 #include "kinfuse_core/loader.hpp"
+#include "kinfuse_core/run_assembly.hpp"
 #include "kinfuse_core/topology.hpp"
 
 namespace kinfuse::core::eval {
@@ -261,6 +262,10 @@ RecordingSpec parse_recording(std::string_view text) {
     if (parts[i].find('=') == std::string::npos)
       throw DataError("--recording '" + std::string(text) + "': override '" + parts[i] +
                       "' is not key=value");
+    if (parts[i].rfind("description=", 0) == 0) {
+      r.description = parts[i].substr(12);
+      continue;
+    }
     r.overrides.push_back(normalise_override(parts[i]));
   }
   return r;
@@ -284,23 +289,19 @@ TrialResult run_trial(const VariantSpec& variant, const RecordingSpec& recording
   res.recording = recording.name;
   res.variant = variant.name;
   try {
-    // Topology: the file, the recording's description, then variant and recording overrides.
-    TopologyRequest request;
-    request.topology = variant.topology;
-    request.recording = recording.path;
-    request.overrides = variant.overrides;
-    request.overrides.insert(request.overrides.end(), recording.overrides.begin(),
-                             recording.overrides.end());
-    // The plugin directories come from the topology file alone (no checks yet: an IMU source
-    // may still be missing until the overrides are applied).
-    Topology probe = parse_topology(load_config_file(variant.topology));
-    for (auto& p : probe.plugin_paths)
-      if (p.is_relative()) p = variant.topology.parent_path() / p;
-    PluginLoader loader(PluginLoader::default_search_paths(probe.plugin_paths));
-    auto driver = loader.create<SensorDriver>("csv", RawParams{}, "sensor driver csv");
-    driver->open(recording.path.string());
-    const Topology topology = assemble_topology(request, driver->recording_description());
-    Chain chain(topology, driver->layout(), loader, recording.name);
+    // The run (run_assembly.hpp): topology, the recording's one description, then variant and
+    // recording overrides (a recording may choose its driver: driver.name=..., driver.params.K=V).
+    RunInputs inputs;
+    inputs.topology = variant.topology;
+    inputs.recording = recording.path.string();
+    inputs.recording_name = recording.name;
+    inputs.description = recording.description;
+    inputs.overrides = variant.overrides;
+    inputs.overrides.insert(inputs.overrides.end(), recording.overrides.begin(),
+                            recording.overrides.end());
+    AssembledRun run = assemble_run(inputs);
+    Chain& chain = *run.chain;
+    SensorDriver* driver = run.driver.get();
 
     const RecordingLayout& layout = driver->layout();
     const auto joints = joint_targets(chain, layout);

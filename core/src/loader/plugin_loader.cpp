@@ -3,6 +3,7 @@
 #include <boost/dll/runtime_symbol_info.hpp>
 #include <cstdlib>
 #include <map>
+#include <optional>
 #include <system_error>
 
 #include "kinfuse_core/loader.hpp"
@@ -59,6 +60,30 @@ struct LibraryBoundDeleter {
   void operator()(Plugin* object) const { delete object; }
 };
 
+/// Whether two library paths name one file (links resolved; plain comparison if they do not exist).
+bool same_file(const std::filesystem::path& a, const std::filesystem::path& b) {
+  if (a == b) return true;
+  std::error_code ec;
+  const bool same = std::filesystem::equivalent(a, b, ec);
+  return !ec && same;
+}
+
+/// Levenshtein distance of two short names (for "did you mean").
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = up;
+    }
+  }
+  return row[b.size()];
+}
+
 bool kind_order(const PluginDescription& a, const PluginDescription& b) {
   if (a.kind != b.kind) return static_cast<int>(a.kind) < static_cast<int>(b.kind);
   return a.name < b.name;
@@ -72,13 +97,35 @@ struct PluginLoader::Impl {
   /// Opened, checked libraries by absolute path. Objects handed out share ownership.
   std::map<std::filesystem::path, std::shared_ptr<detail::OpenedLibrary>> libraries;
 
-  void add_description(PluginDescription d) {
+  /// Messages about plugins hidden by an earlier one of the same name (one per hidden entry).
+  std::vector<std::string> shadowed;
+  /// Search-path index (or -1 for add_library) each entry of `plugins` came from, by name.
+  std::map<std::string, int, std::less<>> origin_dir;
+
+  /// Registers `d`, found in search directory `dir` (-1: given directly, add_library). The first
+  /// plugin of a name wins, like PATH: a later one from another directory is kept out and
+  /// reported once in `shadowed`; the same library declared again (identical manifests in two
+  /// directories, or a manifest and the library itself) is no conflict at all. Two libraries
+  /// declaring one name in the same directory are ambiguous: DuplicatePluginError.
+  void add_description(PluginDescription d, int dir) {
     for (const auto& seen : plugins) {
-      if (seen.name == d.name) {
+      if (seen.name != d.name) continue;
+      // The same class of the same library declared again (a plugin installed and also found
+      // through KINFUSE_PLUGIN_PATH): nothing to choose between.
+      if (same_file(seen.library, d.library) && seen.kind == d.kind && seen.version == d.version) {
+        return;
+      }
+      const int seen_dir = origin_dir.at(seen.name);
+      if (seen_dir == dir) {
         throw DuplicatePluginError("plugin name '" + d.name + "' is declared twice: in " +
                                    origin_of(seen) + " and in " + origin_of(d));
       }
+      shadowed.push_back("plugin '" + d.name + "' of " + origin_of(d) +
+                         " is shadowed by the one in " + origin_of(seen) +
+                         " (found first on the search path)");
+      return;
     }
+    origin_dir[d.name] = dir;
     plugins.insert(std::upper_bound(plugins.begin(), plugins.end(), d, kind_order), std::move(d));
   }
 
@@ -120,10 +167,10 @@ struct PluginLoader::Impl {
 PluginLoader::PluginLoader(std::vector<std::filesystem::path> search_paths)
     : impl_(std::make_unique<Impl>()) {
   impl_->search_paths = unique_dirs(search_paths);
-  for (const auto& dir : impl_->search_paths) {
-    for (const auto& file : manifests_in(dir)) {
+  for (std::size_t i = 0; i < impl_->search_paths.size(); ++i) {
+    for (const auto& file : manifests_in(impl_->search_paths[i])) {
       Manifest manifest = read_manifest(file);
-      for (auto& d : manifest.plugins) impl_->add_description(std::move(d));
+      for (auto& d : manifest.plugins) impl_->add_description(std::move(d), static_cast<int>(i));
     }
   }
 }
@@ -163,17 +210,50 @@ const std::vector<PluginDescription>& PluginLoader::plugins() const {
   return impl_->plugins;
 }
 
+const std::vector<std::string>& PluginLoader::shadowed() const {
+  return impl_->shadowed;
+}
+
 const PluginDescription& PluginLoader::find(std::string_view name) const {
   for (const auto& d : impl_->plugins) {
     if (d.name == name) return d;
   }
+  throw PluginNotFoundError(not_found_message(name, std::nullopt));
+}
+
+std::string PluginLoader::not_found_message(std::string_view name,
+                                            std::optional<PluginKind> kind) const {
   std::string known;
-  for (const auto& d : impl_->plugins) known += (known.empty() ? "" : ", ") + d.name;
+  std::string best;
+  std::size_t best_distance = std::string::npos;
+  for (const auto& d : impl_->plugins) {
+    if (kind && d.kind != *kind) continue;
+    known += (known.empty() ? "" : ", ") + d.name;
+    const std::size_t distance = edit_distance(name, d.name);
+    if (distance < best_distance) {
+      best_distance = distance;
+      best = d.name;
+    }
+  }
   std::string paths;
   for (const auto& p : impl_->search_paths) paths += (paths.empty() ? "" : ", ") + p.string();
-  throw PluginNotFoundError("no plugin named '" + std::string(name) +
-                            "' (known plugins: " + (known.empty() ? "none" : known) +
-                            "; searched: " + (paths.empty() ? "no directories" : paths) + ")");
+  std::string what = kind ? std::string(to_string(*kind)) : std::string("plugin");
+  std::replace(what.begin(), what.end(), '_', ' ');  // "sensor driver", "segment model"
+  // A suggestion only when it is close: at most a third of the name's letters differ.
+  const bool suggest = !best.empty() && best_distance <= std::max<std::size_t>(2, name.size() / 3);
+  std::string message = "no " + what + " named '" + std::string(name) + "'";
+  if (suggest) message += ": did you mean '" + best + "'?";
+  message += " (known " + what + "s: " + (known.empty() ? "none" : known) +
+             "; searched: " + (paths.empty() ? "no directories" : paths) + ")";
+  if (kind) {
+    for (const auto& d : impl_->plugins) {
+      if (d.name == name) {
+        message += "; '" + d.name + "' exists, but is a " + to_string(d.kind);
+        break;
+      }
+    }
+  }
+  return message;
 }
 
 std::vector<PluginDescription> PluginLoader::add_library(const std::filesystem::path& library) {
@@ -182,18 +262,26 @@ std::vector<PluginDescription> PluginLoader::add_library(const std::filesystem::
   std::vector<PluginDescription> added = detail::describe_classes(*opened);
   for (const auto& d : added) {
     for (const auto& seen : impl_->plugins) {
-      if (seen.name == d.name && seen.library != d.library) {
+      if (seen.name == d.name && !same_file(seen.library, d.library) &&
+          impl_->origin_dir.at(seen.name) < 0) {
         throw DuplicatePluginError("plugin name '" + d.name + "' is declared twice: in " +
                                    origin_of(seen) + " and in " + origin_of(d));
       }
     }
   }
-  // A library already known through its manifest keeps its manifest entries.
+  // The library given by name wins over a discovered plugin of the same name from another
+  // library (reported as shadowing it); a library already known through its manifest keeps its
+  // manifest entries.
   for (const auto& d : added) {
-    const bool known =
-        std::any_of(impl_->plugins.begin(), impl_->plugins.end(),
-                    [&](const PluginDescription& seen) { return seen.name == d.name; });
-    if (!known) impl_->add_description(d);
+    auto it = std::find_if(impl_->plugins.begin(), impl_->plugins.end(),
+                           [&](const PluginDescription& seen) { return seen.name == d.name; });
+    if (it != impl_->plugins.end()) {
+      if (same_file(it->library, d.library)) continue;
+      impl_->shadowed.push_back("plugin '" + it->name + "' of " + origin_of(*it) +
+                                " is shadowed by the one in " + origin_of(d) + " (given directly)");
+      impl_->plugins.erase(it);
+    }
+    impl_->add_description(d, -1);
   }
   impl_->libraries.emplace(opened->path, opened);
   return added;
@@ -215,10 +303,16 @@ std::vector<ParamSpec> PluginLoader::parameters(std::string_view name) {
 }
 
 std::shared_ptr<Plugin> PluginLoader::create_any(std::string_view name, PluginKind kind,
-                                                 const Params& params) {
-  const PluginDescription& d = find(name);
+                                                 const Params& params, std::string_view owner) {
+  const PluginDescription* found = nullptr;
+  for (const auto& d : impl_->plugins) {
+    if (d.name == name) found = &d;
+  }
+  const std::string context = owner.empty() ? std::string() : std::string(owner) + ": ";
+  if (found == nullptr) throw PluginNotFoundError(context + not_found_message(name, kind));
+  const PluginDescription& d = *found;
   if (d.kind != kind) {
-    throw WrongKindError("plugin '" + d.name + "' (" + origin_of(d) + ") is a " +
+    throw WrongKindError(context + "plugin '" + d.name + "' (" + origin_of(d) + ") is a " +
                          to_string(d.kind) + ", but a " + to_string(kind) + " is needed here");
   }
   auto library = impl_->library_of(d);
@@ -227,8 +321,13 @@ std::shared_ptr<Plugin> PluginLoader::create_any(std::string_view name, PluginKi
   Plugin* object = nullptr;
   try {
     object = c.create(params);
+  } catch (const ParameterError& e) {
+    // A parameter the plugin itself refuses (e.g. a point name not among its points): name the
+    // instance (segment, file:line) and keep the key, so it reads like a validation error.
+    if (owner.empty()) throw FactoryError(who + " failed to construct: " + e.what());
+    throw ParameterError(e.key(), std::string(owner) + ": " + e.what());
   } catch (const std::exception& e) {
-    throw FactoryError(who + " failed to construct: " + e.what());
+    throw FactoryError(context + who + " failed to construct: " + e.what());
   } catch (...) {
     throw FactoryError(who + " failed to construct: it threw a non-standard exception");
   }

@@ -12,6 +12,7 @@
 #include <cstddef>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -36,6 +37,9 @@ struct RecordingSpec {
   std::string name;                    ///< the file's stem
   std::filesystem::path path;          ///< the CSV
   std::vector<std::string> overrides;  ///< applied after the variant's overrides
+  /// `description=FILE`: replaces the `<trial>_description.yaml` beside the recording (e.g. a
+  /// calibration); the driver is chosen with `driver.name=NAME`, `driver.params.KEY=VALUE`.
+  std::optional<std::filesystem::path> description;
 };
 
 /// Parses `NAME=CONFIG[,key=value...]`. Commas inside [...] (list values) do not split.

@@ -86,8 +86,8 @@ std::vector<ParamSpec> CsvDriver::parameters() {
   return {
       param_string("time_column", "t_s", {}, "name of the time column (seconds)"),
       param_string("description_file", "", {},
-                   "recording description YAML; empty = <trial>_description.yaml next to the "
-                   "CSV if it exists"),
+                   "recording description YAML this driver carries; empty = none (the run then "
+                   "uses <trial>_description.yaml beside the CSV; --description replaces both)"),
   };
 }
 
@@ -108,7 +108,7 @@ void CsvDriver::open(const std::string& location) {
     throw DataError(path_ + ":1: empty file: no header row");
   }
   parse_header(header);
-  read_description(location);
+  read_description();
   opened_ = true;
 }
 
@@ -266,20 +266,16 @@ void CsvDriver::check_sources(const std::vector<ImuColumns>& imus,
   }
 }
 
-void CsvDriver::read_description(const std::string& location) {
+void CsvDriver::read_description() {
+  // Only the file named by the parameter: the file beside the recording is found by the host's
+  // run assembly (one rule for every driver, core/src/run/run_assembly.cpp).
   namespace fs = std::filesystem;
-  fs::path file;
-  if (!description_file_.empty()) {
-    file = description_file_;
-    if (!fs::exists(file)) {
-      throw DataError(description_file_ +
-                      ": recording description file not found (parameter "
-                      "'description_file')");
-    }
-  } else {
-    const fs::path csv(location);
-    file = csv.parent_path() / (csv.stem().string() + "_description.yaml");
-    if (!fs::exists(file)) return;
+  if (description_file_.empty()) return;
+  const fs::path file = description_file_;
+  if (!fs::exists(file)) {
+    throw DataError(description_file_ +
+                    ": recording description file not found (parameter "
+                    "'description_file')");
   }
   std::ifstream in(file, std::ios::binary);
   if (!in) throw DataError(file.string() + ": cannot read the recording description");

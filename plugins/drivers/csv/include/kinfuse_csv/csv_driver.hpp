@@ -63,17 +63,17 @@ class LineReader {
 class CsvDriver final : public SensorDriver {
  public:
   explicit CsvDriver(const Params& params);
-  /// Parameters: `time_column` (default "t_s"), `description_file` (default "": use
-  /// `<trial>_description.yaml` next to `<trial>.csv` when it exists).
+  /// Parameters: `time_column` (default "t_s"), `description_file` (default "": the driver
+  /// carries no description; the host then looks for `<trial>_description.yaml` beside the CSV).
   static std::vector<ParamSpec> parameters();
 
-  /// Opens the CSV at `location` and parses its header; reads the description file if any.
+  /// Opens the CSV at `location` and parses its header; reads `description_file` if set.
   void open(const std::string& location) override;
   /// The sources found in the header.
   const RecordingLayout& layout() const override { return layout_; }
   /// Reads the next row into `frame` (sized for layout(); resized once otherwise).
   bool read(Frame& frame) override;
-  /// Text of the recording description file, or empty.
+  /// Text of the `description_file`, or empty.
   std::string recording_description() const override { return description_; }
 
  private:
@@ -103,7 +103,7 @@ class CsvDriver final : public SensorDriver {
   void parse_header(std::string_view header);
   void check_sources(const std::vector<ImuColumns>& imus, const std::vector<unsigned>& cops,
                      const std::vector<unsigned>& quats) const;
-  void read_description(const std::string& location);
+  void read_description();
   void store(const Slot& slot, double value, Frame& frame, std::size_t column);
   void reset(Frame& frame);
   [[noreturn]] void fail_line(const std::string& why) const;
