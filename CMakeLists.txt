@@ -51,6 +51,7 @@ add_subdirectory(sdk)
 add_subdirectory(core)
 add_subdirectory(plugins)
 add_subdirectory(tools)
+add_subdirectory(python)  # the Python package (pybind11; option KINFUSE_BUILD_PYTHON)
 
 if(KINFUSE_BUILD_TESTS)
   enable_testing()

@@ -4,7 +4,8 @@
 set -euo pipefail
 packages=(build-essential cmake ninja-build ccache pkg-config
           libeigen3-dev libboost-dev libboost-program-options-dev libboost-filesystem-dev
-          libyaml-cpp-dev libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox chromium)
+          libyaml-cpp-dev libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox chromium
+          python3-dev pybind11-dev python3-pybind11 python3-numpy python3-pandas python3-distributed python3-pytest)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

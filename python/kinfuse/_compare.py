@@ -1,0 +1,123 @@
+"""kinfuse.compare: variants x recordings, on threads or as tasks on a Dask cluster."""
+
+import os
+import uuid
+
+import pandas as pd
+
+from . import _kinfuse
+from ._api import _overrides
+from .errors import CompareError
+
+
+def _variant_specs(variants):
+    """(label, absolute topology path, overrides) per variant."""
+    if not isinstance(variants, dict) or not variants:
+        raise ValueError("variants: a non-empty dict {label: config path or (path, overrides)}")
+    out = []
+    for label, spec in variants.items():
+        if isinstance(spec, (tuple, list)):
+            if len(spec) != 2:
+                raise ValueError(f"variant {label!r}: expected (config path, overrides)")
+            path, overrides = spec
+        else:
+            path, overrides = spec, None
+        texts = [t[9:] if t.startswith("segments.") else t for t in _overrides(overrides)]
+        out.append((str(label), os.path.abspath(os.fspath(path)), texts))
+    return out
+
+
+def _recording_specs(recordings):
+    """(name = file stem, absolute path, overrides) per recording."""
+    if isinstance(recordings, (str, os.PathLike)):
+        recordings = [recordings]
+    out = []
+    for spec in recordings:
+        if isinstance(spec, (tuple, list)):
+            path, overrides = spec
+        else:
+            path, overrides = spec, None
+        path = os.path.abspath(os.fspath(path))
+        name = os.path.splitext(os.path.basename(path))[0]
+        for other in out:
+            if other[0] == name:
+                raise ValueError(f"two recordings are named '{name}' ({other[1]}, {path})")
+        texts = [t[9:] if t.startswith("segments.") else t for t in _overrides(overrides)]
+        out.append((name, path, texts))
+    if not out:
+        raise ValueError("recordings: at least one recording file")
+    return out
+
+
+def _job(variant, recording, alignment_skip):
+    """One recording x variant, run and scored where it is called (a Dask worker)."""
+    return _kinfuse.compare_job(variant, recording, alignment_skip)
+
+
+def run_trials(variants, recordings, client=None, jobs=0, alignment_skip=2.0, progress=False):
+    """The Trial results, recording-major and variant-minor (as ``kinfuse compare``)."""
+    if client is None:
+        return _kinfuse.compare_threads(variants, recordings, int(jobs), float(alignment_skip),
+                                        bool(progress))
+    from dask.distributed import as_completed  # only needed with a cluster
+
+    tag = uuid.uuid4().hex[:8]
+    futures = []
+    for r in recordings:
+        for v in variants:
+            key = f"kinfuse-compare-{r[0]}-{v[0]}-{tag}"
+            futures.append(client.submit(_job, v, r, float(alignment_skip), key=key, pure=False))
+    if progress:
+        total = len(futures)
+        for done, future in enumerate(as_completed(futures), start=1):
+            _kinfuse.print_done(future.result(), done, total)
+    return client.gather(futures)
+
+
+def metrics_frame(trials):
+    """metrics.csv as a DataFrame (numbers at full precision)."""
+    return pd.DataFrame(_kinfuse.metrics(list(trials)))
+
+
+def cost_frame(trials):
+    """cost.csv as a DataFrame."""
+    return pd.DataFrame(_kinfuse.cost(list(trials)))
+
+
+def compare(variants, recordings, client=None, *, jobs=0, alignment_skip=2.0, out=None,
+            markdown=None, report=False, title="kinfuse compare", errors="raise", cost=False,
+            progress=False):
+    """Runs every variant on every recording and scores it, as ``kinfuse compare``.
+
+    ``variants`` maps a label to a topology file or ``(file, overrides)`` (overrides as for
+    run(): ``{"*.filter": "mekf"}``); ``recordings`` lists recording files (or
+    ``(file, overrides)``; the overrides apply to every variant on that recording). Without
+    ``client``, the jobs run on ``jobs`` threads (0 = all cores). With ``client`` (a
+    ``dask.distributed.Client``), each recording x variant is one task, run and scored on a
+    worker (which needs the kinfuse package and the files at the same absolute paths); only the
+    scores travel back.
+
+    Returns metrics.csv's table as a DataFrame (``(metrics, cost)`` with ``cost=True``). With
+    ``out=DIR`` also writes DIR/metrics.csv, DIR/cost.csv (and report.html with
+    ``report=True``, Markdown with ``markdown=FILE``) exactly as the command does. A failed job
+    raises CompareError (``errors="raise"``) or is left out of the metrics
+    (``errors="ignore"``; its message stays in the cost table's ``error`` column).
+    """
+    if errors not in ("raise", "ignore"):
+        raise ValueError("errors: 'raise' or 'ignore'")
+    vs = _variant_specs(variants)
+    rs = _recording_specs(recordings)
+    trials = run_trials(vs, rs, client=client, jobs=jobs, alignment_skip=alignment_skip,
+                        progress=progress)
+    if out is not None:
+        _kinfuse.write_compare_outputs(trials, os.fspath(out), os.fspath(markdown or ""),
+                                       bool(report), title, "kinfuse.compare(...)")
+    metrics = metrics_frame(trials)
+    failures = [(t.recording, t.variant, t.error) for t in trials if t.error]
+    if failures and errors == "raise":
+        lines = "; ".join(f"{r} x {v}: {e}" for r, v, e in failures)
+        raise CompareError(f"{len(failures)} of {len(trials)} runs failed: {lines}",
+                           failures, metrics)
+    if cost:
+        return metrics, cost_frame(trials)
+    return metrics

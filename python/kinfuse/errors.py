@@ -1,0 +1,88 @@
+"""The exceptions of kinfuse, one class per typed error of the engine.
+
+Every error the C++ engine raises arrives as one of these, with the engine's message unchanged
+(it names the file, line, column, parameter or plugin concerned)::
+
+    KinfuseError                 kinfuse::Error
+    +-- DataError                kinfuse::DataError: a recording, configuration or description
+    |   +-- ConfigError          a DataError while the run is assembled (topology, description,
+    |                            overrides, the chain against the recording), before any sample
+    +-- ParameterError           kinfuse::ParameterError (``.key`` is the parameter)
+    +-- UsageError               kinfuse::UsageError
+    +-- PluginError              kinfuse::core::LoaderError and its kinds:
+    |   +-- PluginNotFoundError, LibraryLoadError, ManifestError, VersionMismatchError,
+    |       AbiMismatchError, FactoryError
+    +-- CompareError             jobs of kinfuse.compare() failed (``.failures``, ``.metrics``)
+"""
+
+
+class KinfuseError(Exception):
+    """Base of every kinfuse error."""
+
+
+class DataError(KinfuseError):
+    """Malformed or unusable input: a recording, a configuration, a description file."""
+
+
+class ConfigError(DataError):
+    """A DataError raised while the run is assembled, before any sample is read."""
+
+
+class ParameterError(KinfuseError):
+    """A parameter value that does not match its declaration; ``key`` names it."""
+
+    key = ""
+
+    def __reduce__(self):
+        return (_parameter_error, (self.args, self.key))
+
+
+def _parameter_error(args, key):
+    err = ParameterError(*args)
+    err.key = key
+    return err
+
+
+class UsageError(KinfuseError):
+    """An interface used against its contract."""
+
+
+class PluginError(KinfuseError):
+    """A plugin could not be found, loaded, checked or created."""
+
+
+class PluginNotFoundError(PluginError):
+    """No discovered manifest lists the plugin name."""
+
+
+class LibraryLoadError(PluginError):
+    """A plugin library file is missing or does not load."""
+
+
+class ManifestError(PluginError):
+    """A manifest does not parse, lacks a field, or disagrees with its library."""
+
+
+class VersionMismatchError(PluginError):
+    """A plugin library was built against an incompatible SDK version."""
+
+
+class AbiMismatchError(PluginError):
+    """A plugin library was built for another ABI."""
+
+
+class FactoryError(PluginError):
+    """A plugin's factory threw."""
+
+
+class CompareError(KinfuseError):
+    """Some jobs of kinfuse.compare() failed.
+
+    ``failures`` lists ``(recording, variant, message)``; ``metrics`` holds the metrics of the
+    jobs that succeeded.
+    """
+
+    def __init__(self, message, failures=(), metrics=None):
+        super().__init__(message)
+        self.failures = list(failures)
+        self.metrics = metrics

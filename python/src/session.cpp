@@ -1,0 +1,476 @@
+// The Python module's contact with the engine (session.hpp). This mirrors what
+// tools/kinfuse/cmd_run.cpp, cmd_simulate.cpp and cmd_compare.cpp do today.
+#include "session.hpp"
+
+#include <dlfcn.h>
+
+#include <cstring>
+#include <fstream>
+#include <numbers>
+#include <optional>
+#include <type_traits>
+
+#include "kinfuse_core/atomic_file.hpp"
+#include "kinfuse_core/config.hpp"
+#include "kinfuse_core/estimate_writers.hpp"
+#include "kinfuse_core/eval/paper.hpp"
+#include "kinfuse_core/eval/report.hpp"
+#include "kinfuse_core/recording_writer.hpp"
+#include "kinfuse_core/topology.hpp"
+
+#ifndef KINFUSE_PY_LIB_TO_BIN
+#error "KINFUSE_PY_LIB_TO_BIN (the path from the library folder to the bin folder) is not defined"
+#endif
+
+namespace kinfuse::python {
+namespace {
+
+namespace fs = std::filesystem;
+constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+
+/// Quaternion with w >= 0, as the estimate CSV writes it.
+Quat canonical(const Quat& q) {
+  return q.w() < 0.0 ? Quat(-q.w(), -q.x(), -q.y(), -q.z()) : q;
+}
+
+/// Collects the outputs of a run into an EstimatesTable, column by column.
+class TableSink final : public core::OutputSink {
+ public:
+  explicit TableSink(std::size_t expected_rows) : expected_(expected_rows) {}
+  void begin(const core::Chain& chain) override {
+    table.columns = core::EstimateCsvWriter::columns(chain);
+    segments_ = chain.segment_count();
+    joints_ = chain.joint_count();
+    table.root_column = 1 + 4 * segments_ + 3 * joints_;
+    table.no_load_column = table.root_column + 1;
+    table.values.assign(table.columns.size(), {});
+    for (std::size_t c = 0; c < table.columns.size(); ++c)
+      if (c != table.root_column && c != table.no_load_column) table.values[c].reserve(expected_);
+    table.root.reserve(expected_);
+    table.no_load.reserve(expected_);
+    for (std::size_t s = 0; s < segments_; ++s) table.segments.push_back(chain.segment_name(s));
+  }
+  void write(const core::ChainOutput& out) override {
+    auto& v = table.values;
+    std::size_t c = 0;
+    v[c++].push_back(out.t);
+    for (const SegmentEstimate& e : out.segments) {
+      const Quat q = canonical(e.q);
+      v[c++].push_back(q.w());
+      v[c++].push_back(q.x());
+      v[c++].push_back(q.y());
+      v[c++].push_back(q.z());
+    }
+    for (const Vec3& a : out.joint_angles)
+      for (int k = 0; k < 3; ++k) v[c++].push_back(a[k] * kRadToDeg);
+    c += 2;  // root, no_load
+    table.root.push_back(static_cast<std::int32_t>(out.root));
+    table.no_load.push_back(out.no_load ? 1 : 0);
+    for (const SegmentEstimate& e : out.segments) {
+      v[c++].push_back(e.diagnostics.innovation_norm);
+      v[c++].push_back(e.diagnostics.covariance_trace);
+    }
+  }
+  EstimatesTable table;
+
+ private:
+  std::size_t expected_;
+  std::size_t segments_ = 0, joints_ = 0;
+};
+
+/// DataErrors of the configuration phase become ConfigErrors (same message).
+template <class F>
+auto config_phase(F&& f) -> decltype(f()) {
+  try {
+    return f();
+  } catch (const ConfigError&) {
+    throw;
+  } catch (const DataError& e) {
+    throw ConfigError(e.what());
+  }
+}
+
+/// The topology's own plugin directories, resolved against its folder (as cmd_run does).
+std::vector<fs::path> config_plugin_paths(const fs::path& config) {
+  return config_phase([&] {
+    std::vector<fs::path> out;
+    const core::Topology raw = core::parse_topology(core::load_config_file(config));
+    for (const fs::path& p : raw.plugin_paths)
+      out.push_back(p.is_relative() ? config.parent_path() / p : p);
+    return out;
+  });
+}
+
+std::vector<fs::path> run_search_paths(const RunRequest& r) {
+  std::vector<fs::path> extra = r.plugin_paths;
+  for (auto& p : config_plugin_paths(r.config)) extra.push_back(std::move(p));
+  return plugin_search_paths(extra);
+}
+
+/// Topology file, recording description, overrides (core::assemble_topology's precedence);
+/// a description given as text takes the place of the description file.
+core::Topology assemble(const RunRequest& r, const std::optional<fs::path>& recording,
+                        const std::string& driver_description) {
+  return config_phase([&] {
+    if (r.description.kind != Description::Kind::kText) {
+      core::TopologyRequest request;
+      request.topology = r.config;
+      request.recording = recording;
+      if (r.description.kind == Description::Kind::kFile)
+        request.description = fs::path(r.description.value);
+      request.overrides = r.overrides;
+      return core::assemble_topology(request, driver_description);
+    }
+    core::Topology t = core::parse_topology(core::load_config_file(r.config));
+    if (t.where.empty()) t.where = r.config.string();
+    for (auto& p : t.plugin_paths)
+      if (p.is_relative()) p = r.config.parent_path() / p;
+    if (!driver_description.empty())
+      core::apply_description(t, core::parse_config_text(driver_description, "<driver description>"));
+    core::apply_description(t, core::parse_config_text(r.description.value, "<description>"));
+    for (const std::string& text : r.overrides) core::apply_override(t, core::parse_override(text));
+    core::check_topology(t);
+    return t;
+  });
+}
+
+EstimatesTable run_with(const RunRequest& r, SensorDriver& driver, core::PluginLoader& loader,
+                        const std::optional<fs::path>& recording, const std::string& name,
+                        std::size_t expected_rows) {
+  const core::Topology topology = assemble(r, recording, driver.recording_description());
+  auto chain = config_phase([&] {
+    return std::make_unique<core::Chain>(topology, driver.layout(), loader, name);
+  });
+  TableSink sink(expected_rows);
+  core::RunOptions options;
+  if (r.poll) options.progress = [&](double, std::size_t) { r.poll(); };
+  options.progress_every = 4096;
+  const core::RunSummary summary = core::run_recording(*chain, driver, sink, options);
+  sink.table.summary = summary;
+  return std::move(sink.table);
+}
+
+/// The recording columns of a layout, named as RecordingWriter names them.
+std::vector<std::string> recording_columns(const RecordingLayout& layout) {
+  std::vector<std::string> c{"t_s"};
+  static const char* kAxes[3] = {"x", "y", "z"};
+  for (const std::string& s : layout.imu_sources) {
+    for (const char* a : kAxes) c.push_back(s + "_gyr_" + a + "_rad_s");
+    for (const char* a : kAxes) c.push_back(s + "_acc_" + a + "_m_s2");
+    for (const char* a : kAxes) c.push_back(s + "_mag_" + a + "_uT");
+  }
+  for (const std::string& s : layout.insole_sources) {
+    c.push_back(s + "_force_n");
+    for (const char* a : kAxes) c.push_back(s + "_cop_" + a + "_m");
+  }
+  for (const std::string& s : layout.reference_quats)
+    for (const char* a : {"w", "x", "y", "z"}) c.push_back(s + "_ref_q" + a);
+  for (const std::string& s : layout.reference_scalars) c.push_back(s);
+  return c;
+}
+
+}  // namespace
+
+fs::path bundled_plugin_dir() {
+  Dl_info info{};
+  if (dladdr(reinterpret_cast<void*>(&core::load_config_file), &info) == 0 ||
+      info.dli_fname == nullptr)
+    return {};
+  return (fs::path(info.dli_fname).parent_path() / "kinfuse" / "plugins").lexically_normal();
+}
+
+fs::path bundled_executable() {
+  return (bundled_plugin_dir() / ".." / ".." / KINFUSE_PY_LIB_TO_BIN / "kinfuse").lexically_normal();
+}
+
+std::vector<fs::path> plugin_search_paths(const std::vector<fs::path>& extra) {
+  std::vector<fs::path> paths = core::PluginLoader::default_search_paths(extra);
+  const fs::path bundled = bundled_plugin_dir();
+  if (!bundled.empty()) paths.push_back(bundled);
+  return paths;
+}
+
+EstimatesTable run_file(const RunRequest& r, const fs::path& recording) {
+  core::PluginLoader loader(run_search_paths(r));
+  std::shared_ptr<SensorDriver> driver =
+      loader.create<SensorDriver>(r.driver, RawParams{}, "sensor driver " + r.driver);
+  driver->open(recording.string());
+  // A first guess at the row count (about 500 bytes a row), to avoid most regrowth.
+  std::error_code ec;
+  const auto bytes = fs::file_size(recording, ec);
+  const std::size_t guess = ec ? 0 : static_cast<std::size_t>(bytes / 500);
+  return run_with(r, *driver, loader, recording, recording.string(), guess);
+}
+
+EstimatesTable run_source(const RunRequest& r, SensorDriver& source, const std::string& name,
+                          std::size_t expected_rows) {
+  core::PluginLoader loader(run_search_paths(r));
+  source.open(name);
+  return run_with(r, source, loader, std::nullopt, name, expected_rows);
+}
+
+std::vector<core::PluginDescription> list_plugins(const std::vector<fs::path>& extra) {
+  core::PluginLoader loader(plugin_search_paths(extra));
+  return loader.plugins();
+}
+
+std::vector<ParamSpec> plugin_parameters(const std::string& name,
+                                         const std::vector<fs::path>& extra) {
+  core::PluginLoader loader(plugin_search_paths(extra));
+  return loader.parameters(name);
+}
+
+SimulatedRecording simulate(const RawParams& params, const std::vector<fs::path>& extra) {
+  core::PluginLoader loader(plugin_search_paths(extra));
+  std::shared_ptr<SensorDriver> driver =
+      loader.create<SensorDriver>("simulated_walk", params, "sensor driver simulated_walk");
+  driver->open("");
+  const RecordingLayout& layout = driver->layout();
+  SimulatedRecording rec;
+  rec.columns = recording_columns(layout);
+  rec.values.assign(rec.columns.size(), {});
+  std::vector<double> scalar_factor;
+  for (const std::string& s : layout.reference_scalars)
+    scalar_factor.push_back(s.ends_with("_deg") ? 180.0 / std::numbers::pi : 1.0);
+  Frame frame;
+  frame.resize_for(layout);
+  while (driver->read(frame)) {
+    std::size_t c = 0;
+    auto& v = rec.values;
+    v[c++].push_back(frame.t);
+    for (const ImuSample& s : frame.imus) {
+      for (int i = 0; i < 3; ++i) v[c++].push_back(s.gyr(i));
+      for (int i = 0; i < 3; ++i) v[c++].push_back(s.acc(i));
+      for (int i = 0; i < 3; ++i) v[c++].push_back(s.mag(i));
+    }
+    for (const InsoleSample& s : frame.insoles) {
+      v[c++].push_back(s.force);
+      for (int i = 0; i < 3; ++i) v[c++].push_back(s.cop(i));
+    }
+    for (const ReferenceOrientation& q : frame.reference_quats) {
+      v[c++].push_back(q.valid ? q.q.w() : kMissing);
+      v[c++].push_back(q.valid ? q.q.x() : kMissing);
+      v[c++].push_back(q.valid ? q.q.y() : kMissing);
+      v[c++].push_back(q.valid ? q.q.z() : kMissing);
+    }
+    for (std::size_t i = 0; i < frame.reference_scalars.size(); ++i)
+      v[c++].push_back(frame.reference_scalars[i] * scalar_factor[i]);
+  }
+  rec.description = driver->recording_description();
+  return rec;
+}
+
+std::pair<fs::path, fs::path> simulate_files(const RawParams& params, const fs::path& out_dir,
+                                             const std::string& trial,
+                                             const std::vector<fs::path>& extra) {
+  core::PluginLoader loader(plugin_search_paths(extra));
+  std::shared_ptr<SensorDriver> driver =
+      loader.create<SensorDriver>("simulated_walk", params, "sensor driver simulated_walk");
+  driver->open("");
+  fs::create_directories(out_dir);
+  const fs::path csv = out_dir / (trial + ".csv");
+  const fs::path desc = out_dir / (trial + "_description.yaml");
+  Frame frame;
+  frame.resize_for(driver->layout());
+  core::RecordingWriter writer(csv, driver->layout());
+  while (driver->read(frame)) writer.write(frame);
+  const std::string description = driver->recording_description();
+  writer.commit();
+  core::write_text_file_atomic(desc, description);
+  return {csv, desc};
+}
+
+core::eval::TrialResult compare_job(const core::eval::VariantSpec& variant,
+                                    const core::eval::RecordingSpec& recording,
+                                    double alignment_skip_s) {
+  core::eval::CompareOptions options;
+  options.alignment_skip_s = alignment_skip_s;
+  return core::eval::run_trial(variant, recording, options);
+}
+
+std::vector<core::eval::TrialResult> compare_threads(
+    const std::vector<core::eval::VariantSpec>& variants,
+    const std::vector<core::eval::RecordingSpec>& recordings, unsigned jobs,
+    double alignment_skip_s, std::function<void(const core::eval::TrialResult&)> on_done) {
+  core::eval::CompareOptions options;
+  options.jobs = jobs;
+  options.alignment_skip_s = alignment_skip_s;
+  options.on_done = std::move(on_done);
+  return core::eval::run_compare(variants, recordings, options);
+}
+
+std::string write_compare_outputs(const std::vector<core::eval::TrialResult>& results,
+                                  const CompareOutputOptions& o) {
+  fs::create_directories(o.out_dir);
+  core::eval::write_metrics_csv(o.out_dir / "metrics.csv", results);
+  core::eval::write_cost_csv(o.out_dir / "cost.csv", results);
+  std::string text = core::eval::format_summary_table(results);
+  if (!o.markdown.empty()) {
+    const std::string md = core::eval::format_summary_markdown(results) +
+                           core::eval::format_paper_comparison_markdown(results);
+    if (o.markdown == "-") {
+      text += md;
+    } else {
+      core::write_text_file_atomic(o.markdown, md);
+    }
+  }
+  if (o.report) {
+    core::eval::ReportOptions ro;
+    ro.title = o.title;
+    ro.command_line = o.command_line;
+    core::eval::write_html_report(o.out_dir / "report.html", results, ro);
+  }
+  return text;
+}
+
+// ---------------------------------------------------------------------------------------------
+// TrialResult <-> bytes. A flat little-endian-as-the-host encoding: both ends are this module,
+// same build, so no versioning beyond a leading tag.
+
+namespace {
+
+constexpr std::uint32_t kTrialTag = 0x6b665431;  // "kfT1"
+
+class Writer {
+ public:
+  template <class T>
+    requires std::is_arithmetic_v<T>
+  void put(T v) {
+    out.append(reinterpret_cast<const char*>(&v), sizeof v);
+  }
+  void put(const std::string& s) {
+    put<std::uint64_t>(s.size());
+    out.append(s);
+  }
+  void put(const Quat& q) {
+    for (double v : {q.w(), q.x(), q.y(), q.z()}) put(v);
+  }
+  void put(const core::RunSummary& s) {
+    put<std::uint64_t>(s.samples);
+    put(s.duration_s);
+    put<std::uint64_t>(s.root_switches);
+    put<std::uint64_t>(s.no_load_samples);
+    put<std::uint64_t>(s.still_frames);
+    put(s.wall_s);
+    put(s.step_wall_s);
+    put(s.realtime_factor);
+  }
+  void put(const core::eval::MetricRow& m) {
+    put(m.recording), put(m.variant), put(m.target), put(m.axis), put(m.window);
+    const auto& s = m.score;
+    put(s.window);
+    put<std::uint64_t>(s.abs_error.n);
+    put(s.abs_error.median), put(s.abs_error.q1), put(s.abs_error.q3);
+    put(s.abs_error.whisker_lo), put(s.abs_error.whisker_hi);
+    put(s.rmse), put(s.r), put(s.drift_per_minute);
+  }
+  void put(const core::eval::StrideExcerpt& e) {
+    put(e.slot), put(e.t), put(e.right_root), put(e.est_deg), put(e.ref_deg);
+  }
+  void put(const core::eval::OrientationTrace& o) {
+    put(o.segment), put(o.t), put(o.err_deg), put(o.q_we);
+    put<std::uint64_t>(o.alignment_samples);
+  }
+  template <class T>
+  void put(const std::vector<T>& v) {
+    put<std::uint64_t>(v.size());
+    for (const auto& x : v) put(x);
+  }
+  std::string out;
+};
+
+class Reader {
+ public:
+  explicit Reader(const std::string& s) : p_(s.data()), end_(s.data() + s.size()) {}
+  template <class T>
+    requires std::is_arithmetic_v<T>
+  void get(T& v) {
+    need(sizeof v);
+    std::memcpy(&v, p_, sizeof v);
+    p_ += sizeof v;
+  }
+  void get(std::string& s) {
+    std::uint64_t n = 0;
+    get(n);
+    need(n);
+    s.assign(p_, n);
+    p_ += n;
+  }
+  void get(Quat& q) {
+    double w, x, y, z;
+    get(w), get(x), get(y), get(z);
+    q = Quat(w, x, y, z);
+  }
+  void get(core::RunSummary& s) {
+    std::uint64_t samples, switches, no_load, still;
+    get(samples), get(s.duration_s), get(switches), get(no_load), get(still);
+    get(s.wall_s), get(s.step_wall_s), get(s.realtime_factor);
+    s.samples = samples, s.root_switches = switches, s.no_load_samples = no_load;
+    s.still_frames = still;
+  }
+  void get(core::eval::MetricRow& m) {
+    get(m.recording), get(m.variant), get(m.target), get(m.axis), get(m.window);
+    auto& s = m.score;
+    get(s.window);
+    std::uint64_t n = 0;
+    get(n);
+    s.abs_error.n = n;
+    get(s.abs_error.median), get(s.abs_error.q1), get(s.abs_error.q3);
+    get(s.abs_error.whisker_lo), get(s.abs_error.whisker_hi);
+    get(s.rmse), get(s.r), get(s.drift_per_minute);
+  }
+  void get(core::eval::StrideExcerpt& e) {
+    get(e.slot), get(e.t), get(e.right_root), get(e.est_deg), get(e.ref_deg);
+  }
+  void get(core::eval::OrientationTrace& o) {
+    get(o.segment), get(o.t), get(o.err_deg), get(o.q_we);
+    std::uint64_t n = 0;
+    get(n);
+    o.alignment_samples = n;
+  }
+  template <class T>
+  void get(std::vector<T>& v) {
+    std::uint64_t n = 0;
+    get(n);
+    if (n > static_cast<std::uint64_t>(end_ - p_)) fail();  // every element takes >= 1 byte
+    v.resize(n);
+    for (auto& x : v) get(x);
+  }
+  bool done() const { return p_ == end_; }
+
+ private:
+  void need(std::uint64_t n) const {
+    if (n > static_cast<std::uint64_t>(end_ - p_)) fail();
+  }
+  [[noreturn]] static void fail() { throw DataError("a compare result does not decode (truncated)"); }
+  const char* p_;
+  const char* end_;
+};
+
+}  // namespace
+
+std::string serialise(const core::eval::TrialResult& r) {
+  Writer w;
+  w.put(kTrialTag);
+  w.put(r.recording), w.put(r.variant), w.put(r.error), w.put(r.summary);
+  w.put(r.step_us_per_sample);
+  w.put(r.joints), w.put(r.segments_scored), w.put(r.metrics), w.put(r.strides);
+  w.put(r.orientation);
+  return std::move(w.out);
+}
+
+core::eval::TrialResult deserialise(const std::string& bytes) {
+  Reader rd(bytes);
+  std::uint32_t tag = 0;
+  rd.get(tag);
+  if (tag != kTrialTag) throw DataError("not a kinfuse compare result");
+  core::eval::TrialResult r;
+  rd.get(r.recording), rd.get(r.variant), rd.get(r.error), rd.get(r.summary);
+  rd.get(r.step_us_per_sample);
+  rd.get(r.joints), rd.get(r.segments_scored), rd.get(r.metrics), rd.get(r.strides);
+  rd.get(r.orientation);
+  if (!rd.done()) throw DataError("a compare result has trailing bytes");
+  return r;
+}
+
+}  // namespace kinfuse::python
