@@ -111,8 +111,11 @@ def test_plugins_and_parameters_mirror_the_plugins_command():
 
 
 def test_conformance_by_name_passes_and_an_unknown_name_raises():
-    result = kinfuse.conformance("fixed")
+    result = kinfuse.conformance("toe_off")
     assert result.ok and result.passed > 0 and result.failed == 0
+    assert len(result.checks) == result.passed
     assert all(status == "PASS" for status, _, _ in result.checks)
+    failing = kinfuse.conformance("fixed")  # its required parameter root is not given
+    assert not failing and failing.failed > 0
     with pytest.raises(kinfuse.PluginNotFoundError, match="no_such_plugin"):
         kinfuse.conformance("no_such_plugin")
