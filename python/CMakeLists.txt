@@ -1,8 +1,8 @@
 # The Python package `kinfuse` (pybind11): the extension module kinfuse/_kinfuse*.so plus the
 # pure-Python files, laid out in the build tree as <build>/python/kinfuse/ (importable with
-# PYTHONPATH=<build>/python) and installed where Debian's python3 looks:
-# <prefix>/lib/python3/dist-packages for prefix /usr, <prefix>/lib/python3.X/dist-packages
-# otherwise (/usr/local included); KINFUSE_PYTHON_INSTALL_DIR overrides it.
+# PYTHONPATH=<build>/python) and installed in <prefix>/lib/python3.X/dist-packages, which
+# Debian's python3 searches for both prefixes /usr/local and /usr (sys.path); the cache
+# variable KINFUSE_PYTHON_INSTALL_DIR overrides it.
 #
 # The interpreter is Debian's python3 (its dist-packages hold python3-numpy, -pandas,
 # -distributed, -pytest), not whatever python3 comes first on PATH (pyenv, conda);
@@ -33,11 +33,7 @@ message(STATUS "kinfuse: Python package for ${Python3_EXECUTABLE} (${Python3_VER
 
 set(KINFUSE_PYTHON_BUILD_DIR ${PROJECT_BINARY_DIR}/python CACHE INTERNAL "")
 set(KINFUSE_PYTHON_EXECUTABLE ${Python3_EXECUTABLE} CACHE INTERNAL "")
-if(CMAKE_INSTALL_PREFIX STREQUAL "/usr")
-  set(kinfuse_default_pydir lib/python3/dist-packages)
-else()
-  set(kinfuse_default_pydir lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/dist-packages)
-endif()
+set(kinfuse_default_pydir lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/dist-packages)
 set(KINFUSE_PYTHON_INSTALL_DIR ${kinfuse_default_pydir} CACHE STRING
     "Where the kinfuse package is installed, relative to the prefix")
 

@@ -16,6 +16,7 @@ Timings are wall times (median of --repeat runs); the machine should be otherwis
 """
 
 import argparse
+import logging
 import os
 import pathlib
 import resource
@@ -88,6 +89,10 @@ def main():
                     trial=f"mem_{args.long_minutes:g}min")
     rows = []
 
+    def note(*row):  # each figure as soon as it is measured (stderr), the table at the end
+        rows.append(row)
+        print("  ".join(row), file=sys.stderr, flush=True)
+
     # 1. The sweep: threaded CLI against the 2-worker LocalCluster.
     cli_args = [cli, "compare", "--no-report", "--jobs", "2", "--out", str(work / "cli_out")]
     for name, (cfg, sets) in VARIANTS.items():
@@ -99,7 +104,7 @@ def main():
     variants = {name: (cfg, sets) for name, (cfg, sets) in VARIANTS.items()}
     t0 = time.perf_counter()
     cluster = LocalCluster(n_workers=2, processes=True, threads_per_worker=1, host="127.0.0.1",
-                           dashboard_address=None)
+                           dashboard_address=None, silence_logs=logging.ERROR)
     client = Client(cluster)
     t_start = time.perf_counter() - t0
     client.run(lambda: __import__("kinfuse") and None)  # workers import the package once
@@ -107,34 +112,36 @@ def main():
                             args.repeat)
     t_threads, _ = median_time(lambda: kinfuse.compare(variants, sweep, jobs=2), args.repeat)
     jobs = len(sweep) * len(VARIANTS)
-    rows.append(("sweep 4 rec x 6 var: CLI compare --jobs 2", f"{t_cli:.2f} s", "1.00", ""))
-    rows.append(("  kinfuse.compare, LocalCluster 2 procs", f"{t_dask:.2f} s",
-                 f"{t_dask / t_cli:.2f}", "<= 1.3"))
-    rows.append(("  kinfuse.compare, threads (jobs=2)", f"{t_threads:.2f} s",
-                 f"{t_threads / t_cli:.2f}", ""))
-    rows.append(("  (cluster start-up, not counted)", f"{t_start:.2f} s", "", ""))
+    note("sweep 4 rec x 6 var: CLI compare --jobs 2", f"{t_cli:.2f} s", "1.00", "")
+    note("  kinfuse.compare, LocalCluster 2 procs", f"{t_dask:.2f} s", f"{t_dask / t_cli:.2f}",
+         "<= 1.3")
+    note("  kinfuse.compare, threads (jobs=2)", f"{t_threads:.2f} s",
+         f"{t_threads / t_cli:.2f}", "")
+    note("  (cluster start-up, not counted)", f"{t_start:.2f} s", "", "")
 
-    # 2. Peak worker memory, one job on a fresh worker process each.
+    client.close()
+    cluster.close()
+
+    # 2. Peak worker memory: one job on the single worker process of a fresh cluster each.
     def job_peak(recording):
-        client.restart()
-        worker = sorted(client.scheduler_info()["workers"])[0]
-        before = client.run(current_rss_mib, workers=[worker])[worker]
-        future = client.submit(kinfuse._compare._job, ("model_ekf", str(CONFIG), []),
-                               (recording.stem, str(recording), []), 2.0, workers=[worker],
-                               pure=False)
-        trial = future.result()
-        assert not trial.error, trial.error
-        peak = client.run(peak_rss_mib, workers=[worker])[worker]
+        with LocalCluster(n_workers=1, processes=True, threads_per_worker=1, host="127.0.0.1",
+                          dashboard_address=None, silence_logs=logging.ERROR) as c, \
+                Client(c) as cl:
+            cl.run(lambda: __import__("kinfuse") and None)
+            before = next(iter(cl.run(current_rss_mib).values()))
+            future = cl.submit(kinfuse._compare._job, ("model_ekf", str(CONFIG), []),
+                               (recording.stem, str(recording), []), 2.0, pure=False)
+            trial = future.result()
+            assert not trial.error, trial.error
+            peak = next(iter(cl.run(peak_rss_mib).values()))
         return before, peak, trial.samples
 
     b1, p1, n1 = job_peak(short)
     b15, p15, n15 = job_peak(long)
-    rows.append((f"worker peak RSS, 1-min job ({n1} samples)", f"{p1:.0f} MiB", "1.00",
-                 f"(+{p1 - b1:.0f} MiB over idle)"))
-    rows.append((f"worker peak RSS, {args.long_minutes:g}-min job ({n15} samples)",
-                 f"{p15:.0f} MiB", f"{p15 / p1:.2f}", f"(+{p15 - b15:.0f} MiB; target 0.8-1.2)"))
-    client.close()
-    cluster.close()
+    note(f"worker peak RSS, 1-min job ({n1} samples)", f"{p1:.0f} MiB", "1.00",
+         f"(+{p1 - b1:.0f} MiB over the idle worker)")
+    note(f"worker peak RSS, {args.long_minutes:g}-min job ({n15} samples)", f"{p15:.0f} MiB",
+         f"{p15 / p1:.2f}", f"(+{p15 - b15:.0f} MiB; target 0.8-1.2)")
 
     # 3. In-memory DataFrame against the CSV file, one 5-minute recording.
     import pandas as pd
@@ -145,9 +152,9 @@ def main():
     t_file, _ = median_time(lambda: kinfuse.run(CONFIG, five), args.repeat)
     t_frame, _ = median_time(lambda: kinfuse.run(CONFIG, frame, description=description),
                              args.repeat)
-    rows.append(("kinfuse.run, 5-min CSV file", f"{t_file:.3f} s", "1.00", ""))
-    rows.append(("kinfuse.run, same data as a DataFrame", f"{t_frame:.3f} s",
-                 f"{t_frame / t_file:.2f}", "<= 1.2"))
+    note("kinfuse.run, 5-min CSV file", f"{t_file:.3f} s", "1.00", "")
+    note("kinfuse.run, same data as a DataFrame", f"{t_frame:.3f} s", f"{t_frame / t_file:.2f}",
+         "<= 1.2")
 
     width = max(len(r[0]) for r in rows)
     print(f"{'measurement':<{width}}  {'value':>10}  {'ratio':>6}  target / note")

@@ -91,7 +91,9 @@ def _column_arrays(data, name):
     names, arrays = [], []
     for column, values in items:
         try:
-            if isinstance(values, pd.Series):
+            if isinstance(values, pd.Series) and values.dtype == np.float64:
+                array = values.to_numpy()  # a view of the frame's block: no copy
+            elif isinstance(values, pd.Series):  # ints, bools, nullable types (pd.NA)
                 array = values.to_numpy(dtype=np.float64, na_value=np.nan)
             else:
                 array = np.asarray(values, dtype=np.float64)

@@ -40,7 +40,17 @@ class MemoryDriver final : public SensorDriver {
   std::size_t rows() const { return rows_; }
 
  private:
-  enum class Target : unsigned char { kTime, kGyr, kAcc, kMag, kImuNew, kForce, kCop, kRefQ, kScalar };
+  enum class Target : unsigned char {
+    kTime,
+    kGyr,
+    kAcc,
+    kMag,
+    kImuNew,
+    kForce,
+    kCop,
+    kRefQ,
+    kScalar
+  };
   struct Slot {
     const double* data = nullptr;
     Target target = Target::kScalar;

@@ -74,8 +74,9 @@ std::vector<fs::path> paths_of(const std::vector<std::string>& texts) {
 
 Description description_of(int kind, const std::string& value) {
   Description d;
-  d.kind = kind == 1 ? Description::Kind::kFile
-                     : kind == 2 ? Description::Kind::kText : Description::Kind::kNone;
+  d.kind = kind == 1   ? Description::Kind::kFile
+           : kind == 2 ? Description::Kind::kText
+                       : Description::Kind::kNone;
   d.value = value;
   return d;
 }
@@ -232,7 +233,8 @@ py::list parameters_py(const std::string& name, const std::vector<std::string>& 
 
 RawParams raw_params(const std::vector<std::pair<std::string, std::string>>& params) {
   RawParams raw;
-  for (const auto& [k, v] : params) raw.emplace_back(k, RawValue::make_scalar(v, "kinfuse.simulate(" + k + "=...)"));
+  for (const auto& [k, v] : params)
+    raw.emplace_back(k, RawValue::make_scalar(v, "kinfuse.simulate(" + k + "=...)"));
   return raw;
 }
 
@@ -307,7 +309,8 @@ std::vector<Trial> compare_threads_py(const std::vector<VariantTuple>& variants,
                                       double skip, bool progress) {
   std::vector<ke::VariantSpec> vs;
   std::vector<ke::RecordingSpec> rs;
-  for (const auto& v : variants) vs.push_back(variant_of(std::get<0>(v), std::get<1>(v), std::get<2>(v)));
+  for (const auto& v : variants)
+    vs.push_back(variant_of(std::get<0>(v), std::get<1>(v), std::get<2>(v)));
   for (const auto& r : recordings)
     rs.push_back(recording_of(std::get<0>(r), std::get<1>(r), std::get<2>(r)));
   std::vector<ke::TrialResult> results;
@@ -405,13 +408,12 @@ PYBIND11_MODULE(_kinfuse, m) {
       .def_property_readonly("variant", [](const Trial& t) { return t.result.variant; })
       .def_property_readonly("error", [](const Trial& t) { return t.result.error; })
       .def_property_readonly("samples", [](const Trial& t) { return t.result.summary.samples; })
-      .def(py::pickle(
-          [](const Trial& t) { return py::bytes(serialise(t.result)); },
-          [](const py::bytes& b) {
-            Trial t;
-            t.result = deserialise(std::string(b));
-            return t;
-          }));
+      .def(py::pickle([](const Trial& t) { return py::bytes(serialise(t.result)); },
+                      [](const py::bytes& b) {
+                        Trial t;
+                        t.result = deserialise(std::string(b));
+                        return t;
+                      }));
   m.def("compare_job", &compare_job_py);
   m.def("compare_threads", &compare_threads_py);
   m.def("metrics", &metrics_py);

@@ -126,7 +126,8 @@ core::Topology assemble(const RunRequest& r, const std::optional<fs::path>& reco
     for (auto& p : t.plugin_paths)
       if (p.is_relative()) p = r.config.parent_path() / p;
     if (!driver_description.empty())
-      core::apply_description(t, core::parse_config_text(driver_description, "<driver description>"));
+      core::apply_description(t,
+                              core::parse_config_text(driver_description, "<driver description>"));
     core::apply_description(t, core::parse_config_text(r.description.value, "<description>"));
     for (const std::string& text : r.overrides) core::apply_override(t, core::parse_override(text));
     core::check_topology(t);
@@ -138,9 +139,8 @@ EstimatesTable run_with(const RunRequest& r, SensorDriver& driver, core::PluginL
                         const std::optional<fs::path>& recording, const std::string& name,
                         std::size_t expected_rows) {
   const core::Topology topology = assemble(r, recording, driver.recording_description());
-  auto chain = config_phase([&] {
-    return std::make_unique<core::Chain>(topology, driver.layout(), loader, name);
-  });
+  auto chain = config_phase(
+      [&] { return std::make_unique<core::Chain>(topology, driver.layout(), loader, name); });
   TableSink sink(expected_rows);
   core::RunOptions options;
   if (r.poll) options.progress = [&](double, std::size_t) { r.poll(); };
@@ -180,7 +180,8 @@ fs::path bundled_plugin_dir() {
 }
 
 fs::path bundled_executable() {
-  return (bundled_plugin_dir() / ".." / ".." / KINFUSE_PY_LIB_TO_BIN / "kinfuse").lexically_normal();
+  return (bundled_plugin_dir() / ".." / ".." / KINFUSE_PY_LIB_TO_BIN / "kinfuse")
+      .lexically_normal();
 }
 
 std::vector<fs::path> plugin_search_paths(const std::vector<fs::path>& extra) {
@@ -334,10 +335,8 @@ constexpr std::uint32_t kTrialTag = 0x6b665431;  // "kfT1"
 class Writer {
  public:
   template <class T>
-    requires std::is_arithmetic_v<T>
-  void put(T v) {
-    out.append(reinterpret_cast<const char*>(&v), sizeof v);
-  }
+  requires std::is_arithmetic_v<T>
+  void put(T v) { out.append(reinterpret_cast<const char*>(&v), sizeof v); }
   void put(const std::string& s) {
     put<std::uint64_t>(s.size());
     out.append(s);
@@ -383,7 +382,7 @@ class Reader {
  public:
   explicit Reader(const std::string& s) : p_(s.data()), end_(s.data() + s.size()) {}
   template <class T>
-    requires std::is_arithmetic_v<T>
+  requires std::is_arithmetic_v<T>
   void get(T& v) {
     need(sizeof v);
     std::memcpy(&v, p_, sizeof v);
@@ -442,7 +441,9 @@ class Reader {
   void need(std::uint64_t n) const {
     if (n > static_cast<std::uint64_t>(end_ - p_)) fail();
   }
-  [[noreturn]] static void fail() { throw DataError("a compare result does not decode (truncated)"); }
+  [[noreturn]] static void fail() {
+    throw DataError("a compare result does not decode (truncated)");
+  }
   const char* p_;
   const char* end_;
 };

@@ -119,3 +119,17 @@ def test_conformance_by_name_passes_and_an_unknown_name_raises():
     assert not failing and failing.failed > 0
     with pytest.raises(kinfuse.PluginNotFoundError, match="no_such_plugin"):
         kinfuse.conformance("no_such_plugin")
+
+
+def test_the_gil_is_released_while_the_engine_runs(walk):
+    import threading
+
+    result = {}
+    worker = threading.Thread(target=lambda: result.update(est=kinfuse.run(LOWER_BODY, walk)))
+    spins = 0
+    worker.start()
+    while worker.is_alive():  # runs only if the run does not hold the GIL
+        spins += 1
+    worker.join()
+    assert len(result["est"]) > 3000
+    assert spins > 10000
