@@ -2,7 +2,7 @@
 # (rendered in headless Chromium when installed) and `kinfuse compare` end to end.
 include(GoogleTest)
 
-add_executable(test_eval_metrics test_metrics.cpp test_alignment.cpp)
+add_executable(test_eval_metrics test_metrics.cpp test_alignment.cpp test_streaming.cpp)
 target_link_libraries(test_eval_metrics PRIVATE kinfuse_core GTest::gtest_main)
 kinfuse_warnings(test_eval_metrics)
 gtest_discover_tests(test_eval_metrics)
@@ -24,3 +24,15 @@ add_dependencies(test_compare_cli kinfuse kinfuse_filters kinfuse_segments kinfu
                  kinfuse_csv_driver kinfuse_simulate)
 kinfuse_warnings(test_compare_cli)
 gtest_discover_tests(test_compare_cli PROPERTIES TIMEOUT 300)
+
+# One compare job in process on simulated walks: events, gait-cycle curves, Bland-Altman,
+# windows, --score-skip, the plausibility check and the single right leg.
+add_executable(test_compare_trial test_compare_trial.cpp)
+target_link_libraries(test_compare_trial PRIVATE kinfuse_core GTest::gtest_main)
+target_compile_definitions(test_compare_trial PRIVATE
+  KINFUSE_EXE="$<TARGET_FILE:kinfuse>"
+  KINFUSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(test_compare_trial kinfuse kinfuse_filters kinfuse_segments kinfuse_switching
+                 kinfuse_csv_driver kinfuse_simulate)
+kinfuse_warnings(test_compare_trial)
+gtest_discover_tests(test_compare_trial PROPERTIES TIMEOUT 300)

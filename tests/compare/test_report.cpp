@@ -36,22 +36,28 @@ std::string slurp(const fs::path& p) {
   return os.str();
 }
 
-// A hand-made result of a 6-minute trial: two joints with a known error, strides at minutes 1
-// and 5, one segment with an orientation trace.
-TrialResult synthetic_result(const std::string& variant, double offset_deg) {
+// A hand-made result of a trial of `minutes` (6 unless given): two joints with a known error,
+// one-minute windows, strides at minutes 1 and 5, one segment with an orientation trace, gait
+// cycle curves, Bland-Altman points, gait parameters and a plausibility warning.
+TrialResult synthetic_result(const std::string& variant, double offset_deg, int minutes = 6) {
   TrialResult r;
   r.recording = "treadmill_4kmh_s1";
   r.variant = variant;
   r.joints = {"r_knee", "l_knee"};
   r.segments_scored = {"r_shank"};
   std::vector<double> t, est, ref, err;
-  for (int i = 0; i < 6 * 60 * 100; ++i) {
+  for (int i = 0; i < minutes * 60 * 100; ++i) {
     t.push_back(i / 100.0);
     ref.push_back(30.0 + 25.0 * std::sin(2.0 * M_PI * t.back() / 1.1));
     est.push_back(ref.back() + offset_deg * std::sin(0.3 * i));
   }
   err = angle_errors_deg(est, ref);
-  const auto windows = paper_windows(t.front(), t.back());
+  std::vector<Window> windows;
+  for (int m = 0; m < minutes; ++m) {
+    windows.push_back({"min" + std::to_string(m + 1), 60.0 * m, 60.0 * (m + 1)});
+    r.windows.push_back(windows.back().label);
+  }
+  windows.push_back({"all", 0.0, 1e9});
   for (const auto& j : r.joints)
     for (const auto& s : score_windows(t, err, est, ref, windows))
       r.metrics.push_back({r.recording, variant, j, "flex", s.window, s});
@@ -77,6 +83,47 @@ TrialResult synthetic_result(const std::string& variant, double offset_deg) {
     tr.err_deg.push_back(std::abs(err[i]));
   }
   r.orientation.push_back(tr);
+  for (const auto& j : r.joints) {
+    CycleCurve c;
+    c.joint = j;
+    c.strides = 150;
+    BlandAltman b;
+    b.joint = j;
+    b.n = t.size();
+    b.bias = 0.1 * offset_deg;
+    b.sd = 0.7 * offset_deg;
+    for (int p = 0; p <= 100; ++p) {
+      const double ref_deg = 30.0 + 28.0 * std::sin(2.0 * M_PI * p / 100.0);
+      c.ref_mean.push_back(ref_deg);
+      c.ref_sd.push_back(2.0);
+      c.est_mean.push_back(ref_deg + offset_deg);
+      c.est_sd.push_back(2.5);
+    }
+    for (std::size_t i = 0; i < t.size(); i += 20) {
+      b.mean.push_back(0.5 * (est[i] + ref[i]));
+      b.diff.push_back(est[i] - ref[i]);
+    }
+    r.cycles.push_back(c);
+    r.bland_altman.push_back(b);
+    StrideErrors se;
+    se.joint = j;
+    se.strides = 150;
+    se.rom_ref_mean = 56.0;
+    se.rom_est_mean = 56.0 + offset_deg;
+    se.rom_err_mean = offset_deg;
+    se.rom_err_sd = 0.4;
+    se.peak_err_mean = 0.5;
+    se.peak_err_sd = 0.9;
+    r.stride_errors.push_back(se);
+  }
+  r.feet = {{"r_foot", "r_insole", 0, 1}, {"l_foot", "l_insole", 1, -1}};
+  r.gait.strides = 150;
+  r.gait.stride_time_s = 1.2;
+  r.gait.stride_time_sd_s = 0.02;
+  r.gait.cadence_steps_min = 100.0;
+  r.gait.stance_pct = {60.1, 59.8};
+  r.gait.double_support_pct = 19.9;
+  r.warnings = {"l_knee: a warning for the report"};
   r.summary.samples = t.size();
   r.summary.duration_s = t.back();
   r.step_us_per_sample = 12.5;
@@ -93,8 +140,9 @@ class ReportTest : public ::testing::Test {
   fs::path dir_;
 };
 
-// 2 variants x 4 kinds of figure (stride, joint box, orientation box, orientation trace).
-constexpr std::size_t kExpectedFigures = 8;
+// 2 variants x 5 kinds of figure (stride, joint box, Bland-Altman, orientation box, orientation
+// trace) and one gait-cycle figure with both variants on one axis.
+constexpr std::size_t kExpectedFigures = 11;
 
 TEST_F(ReportTest, SelfContainedPageWithOneInlineSvgPerFigureAndThePapersNumbers) {
   const std::vector<TrialResult> results{synthetic_result("model_ekf", 2.0),
@@ -106,7 +154,20 @@ TEST_F(ReportTest, SelfContainedPageWithOneInlineSvgPerFigureAndThePapersNumbers
   EXPECT_EQ(count_of(html, "<figure class=\"kf-figure\""), kExpectedFigures);
   EXPECT_EQ(count_of(html, "<svg"), kExpectedFigures);
   EXPECT_EQ(count_of(html, "data-kind=\"stride\""), 2u);
-  EXPECT_NE(html.find("<meta name=\"kinfuse-figure-count\" content=\"8\">"), std::string::npos);
+  EXPECT_EQ(count_of(html, "data-kind=\"gait_cycle\""), 1u);
+  EXPECT_EQ(count_of(html, "data-kind=\"bland_altman\""), 2u);
+  EXPECT_NE(html.find("<meta name=\"kinfuse-figure-count\" content=\"11\">"), std::string::npos);
+  // Both variants' mean curves are in the one gait-cycle figure (gnuplot titles them).
+  const auto cyc = html.find("data-kind=\"gait_cycle\"");
+  const std::string cycle_fig = html.substr(cyc, html.find("</figure>", cyc) - cyc);
+  EXPECT_NE(cycle_fig.find(">model_ekf<"), std::string::npos);
+  EXPECT_NE(cycle_fig.find(">mekf<"), std::string::npos);
+  EXPECT_NE(cycle_fig.find(">reference<"), std::string::npos);
+  // Gait parameters, ROM / peak timing, windows 1 to 6 MIN, the warning.
+  EXPECT_NE(html.find("<td>100.0</td>"), std::string::npos);  // cadence
+  EXPECT_NE(html.find("<th>6 MIN</th>"), std::string::npos);
+  EXPECT_NE(html.find("peak timing error"), std::string::npos);
+  EXPECT_NE(html.find("l_knee: a warning for the report"), std::string::npos);
   // Offline: no scripts, stylesheets, images or links to fetch.
   EXPECT_EQ(html.find("<script"), std::string::npos);
   EXPECT_EQ(html.find("<link"), std::string::npos);
@@ -119,7 +180,7 @@ TEST_F(ReportTest, SelfContainedPageWithOneInlineSvgPerFigureAndThePapersNumbers
   EXPECT_NE(html.find("treadmill 4 km/h"), std::string::npos);
   // Figure element ids are unique across the page (each SVG's ids are prefixed).
   EXPECT_EQ(count_of(html, "id=\"f1_gnuplot_canvas\""), 1u);
-  EXPECT_EQ(count_of(html, "id=\"f8_gnuplot_canvas\""), 1u);
+  EXPECT_EQ(count_of(html, "id=\"f11_gnuplot_canvas\""), 1u);
 }
 
 std::string find_chromium() {
@@ -140,30 +201,126 @@ std::string run_capture(const std::string& cmd) {
   return out;
 }
 
-TEST_F(ReportTest, HeadlessChromiumRendersEveryFigure) {
-  const std::string chromium = find_chromium();
-  if (chromium.empty())
-    GTEST_SKIP() << "chromium is not installed (Debian: apt-get install chromium; "
-                    "tools/install-deps.sh installs it): the rendering check is skipped";
-  const std::vector<TrialResult> results{synthetic_result("model_ekf", 2.0),
-                                         synthetic_result("mekf", 1.0)};
-  const auto path = dir_ / "report.html";
-  write_html_report(path, results);
-  const auto profile = dir_ / "profile";
+// Measures, in the rendered page, the smallest text (SVG text: font size times the SVG's
+// on-screen scale; HTML: computed font size) and each figure's rendered width. The report has
+// no script; the test adds one to a copy.
+const char* kMeasureScript = R"(<script>
+(function(){
+  var min = 1e9, where = '';
+  function check(el, px, text) { if (px < min) { min = px; where = text.trim().slice(0, 30); } }
+  document.querySelectorAll('svg text').forEach(function(t) {
+    if (!t.textContent.trim()) return;
+    var m = t.getScreenCTM(); if (!m) return;
+    check(t, parseFloat(getComputedStyle(t).fontSize) * Math.sqrt(m.a * m.a + m.b * m.b),
+          t.textContent);
+  });
+  document.querySelectorAll('body *').forEach(function(e) {
+    if (e.closest('svg')) return;
+    for (var i = 0; i < e.childNodes.length; ++i) {
+      var c = e.childNodes[i];
+      if (c.nodeType === 3 && c.textContent.trim()) {
+        check(e, parseFloat(getComputedStyle(e).fontSize), c.textContent); break;
+      }
+    }
+  });
+  var figs = [];
+  document.querySelectorAll('figure.kf-figure').forEach(function(f) {
+    figs.push(f.getAttribute('data-kind') + '=' + Math.round(f.querySelector('svg').getBoundingClientRect().width));
+  });
+  var pre = document.createElement('pre');
+  pre.id = 'kf-measure';
+  pre.textContent = 'MINPX=' + min.toFixed(2) + ';WHERE=' + where + ';VIEW=' +
+      document.documentElement.clientWidth + ';FIGS=' + figs.join(',') + ';END';
+  document.body.appendChild(pre);
+})();
+</script>)";
+
+struct Rendered {
+  std::string dom;
+  double min_px = 0.0;
+  std::string where;
+  int view = 0;
+  std::vector<std::pair<std::string, int>> figures;  // kind, rendered width px
+};
+
+Rendered render_at_1400(const std::string& chromium, const fs::path& dir, const fs::path& page) {
+  std::string html = slurp(page);
+  html.insert(html.rfind("</body>"), kMeasureScript);
+  const fs::path measured = dir / "measured.html";
+  std::ofstream(measured) << html;
+  const auto profile = dir / "profile";
   fs::create_directories(profile);
   const std::string flags =
       " --headless --no-sandbox --disable-gpu --disable-quic --no-first-run"
       " --disable-background-networking --disable-component-update --disable-sync"
-      " --user-data-dir=" +
+      " --hide-scrollbars --window-size=1400,1000 --user-data-dir=" +
       profile.string();
-  const std::string dom =
-      run_capture(chromium + flags + " --dump-dom file://" + path.string() + " 2>/dev/null");
-  ASSERT_FALSE(dom.empty()) << "chromium printed no DOM";
-  EXPECT_EQ(count_of(dom, "class=\"kf-figure\""), kExpectedFigures);
-  // Each figure's SVG survived parsing as an svg element with its plot inside.
-  EXPECT_EQ(count_of(dom, "<svg"), kExpectedFigures);
-  EXPECT_GE(count_of(dom, "<path"), kExpectedFigures);
-  EXPECT_NE(dom.find("</html>"), std::string::npos);
+  Rendered r;
+  r.dom =
+      run_capture(chromium + flags + " --dump-dom file://" + measured.string() + " 2>/dev/null");
+  const std::string marker = "<pre id=\"kf-measure\">";
+  const auto pre = r.dom.find(marker);
+  if (pre == std::string::npos) return r;
+  const auto m = pre + marker.size();
+  const std::string info = r.dom.substr(m, r.dom.find(";END", m) - m);
+  auto field = [&](const std::string& key) {
+    const auto a = info.find(key + "=");
+    if (a == std::string::npos) return std::string();
+    const auto b = info.find(';', a);
+    return info.substr(a + key.size() + 1, b - a - key.size() - 1);
+  };
+  r.min_px = std::stod(field("MINPX"));
+  r.where = field("WHERE");
+  r.view = std::stoi(field("VIEW"));
+  std::stringstream figs(field("FIGS"));
+  std::string item;
+  while (std::getline(figs, item, ','))
+    r.figures.push_back(
+        {item.substr(0, item.find('=')), std::stoi(item.substr(item.find('=') + 1))});
+  return r;
+}
+
+TEST_F(ReportTest, HeadlessChromiumAt1400PxRendersEveryFigureWithTextOfAtLeast11Px) {
+  const std::string chromium = find_chromium();
+  if (chromium.empty())
+    GTEST_SKIP() << "chromium is not installed (Debian: apt-get install chromium; "
+                    "tools/install-deps.sh installs it): the rendering check is skipped";
+  // A 3-minute and a 15-minute trial (3 and 15 one-minute windows).
+  for (int minutes : {3, 15}) {
+    SCOPED_TRACE(std::to_string(minutes) + "-minute trial");
+    const std::vector<TrialResult> results{synthetic_result("model_ekf", 2.0, minutes),
+                                           synthetic_result("mekf", 1.0, minutes)};
+    const auto path = dir_ / "report.html";
+    write_html_report(path, results);
+    const Rendered r = render_at_1400(chromium, dir_, path);
+    ASSERT_FALSE(r.dom.empty()) << "chromium printed no DOM";
+    ASSERT_NE(r.dom.find("<pre id=\"kf-measure\">MINPX="), std::string::npos)
+        << "the measuring script did not run";
+    ASSERT_GT(r.view, 1300) << "the page was not laid out at 1400 px";
+    EXPECT_EQ(count_of(r.dom, "class=\"kf-figure\""), kExpectedFigures);
+    // Each figure's SVG survived parsing as an svg element with its plot inside.
+    EXPECT_EQ(count_of(r.dom, "<svg"), kExpectedFigures);
+    EXPECT_GE(count_of(r.dom, "<path"), kExpectedFigures);
+    EXPECT_NE(r.dom.find("</html>"), std::string::npos);
+    // The new panels are there and drawn at a real size.
+    ASSERT_EQ(r.figures.size(), kExpectedFigures);
+    int cycle = 0, ba = 0, boxes = 0;
+    for (const auto& [kind, width] : r.figures) {
+      EXPECT_GT(width, 300) << kind;
+      EXPECT_LE(width, r.view) << kind;
+      cycle += kind == "gait_cycle";
+      ba += kind == "bland_altman";
+      boxes += kind == "joint_box";
+    }
+    EXPECT_EQ(cycle, 1);
+    EXPECT_EQ(ba, 2);
+    EXPECT_EQ(boxes, 2);
+    // Readable at a laptop width: no text below 11 px.
+    EXPECT_GE(r.min_px, 11.0) << "smallest text: '" << r.where << "'";
+    // Per-window boxes: one per minute and ALL.
+    const std::string last = std::to_string(minutes) + " MIN";
+    EXPECT_NE(r.dom.find(last), std::string::npos);
+  }
 }
 
 TEST(PaperNumbers, ConditionsMatchedByRecordingNameAndJointSides) {

@@ -22,11 +22,13 @@ namespace {
 constexpr const char* kUsage =
     "usage: kinfuse compare --variant NAME=CONFIG[,key=value...] [--variant ...]\n"
     "                       --recording FILE[,key=value...] [--recording ...]\n"
-    "                       --out DIR [--jobs N] [--markdown FILE] [--no-report]\n\n"
+    "                       --out DIR [--jobs N] [--markdown FILE] [--no-report]\n"
+    "                       [--score-skip S] [--window S]\n\n"
     "Runs every variant over every recording through the chain engine (in parallel, one job per\n"
     "recording x variant), scores joint angles against <joint>_ref_angle_{flex,add,rot}_deg and\n"
     "segment orientations against <segment>_ref_q* (or <imu>_ref_q*) after removing one\n"
-    "constant rotation, and writes DIR/metrics.csv, DIR/cost.csv and DIR/report.html.\n\n"
+    "constant rotation, and writes DIR/metrics.csv, DIR/cost.csv, DIR/report.html and, for\n"
+    "recordings with insoles, DIR/<recording>_events.csv (heel strikes and toe-offs).\n\n"
     "A variant is a topology file plus overrides, comma separated (commas inside [...] do not\n"
     "split). Override keys (as `kinfuse run --set`):\n"
     "  <segment>.filter=NAME            the filter of one segment\n"
@@ -72,6 +74,15 @@ int cmd_compare(int argc, char** argv) {
                         "between reference world and Earth frame")(
       "title", po::value(&title)->default_value(title), "title of the HTML report")(
       "no-report", po::bool_switch(&no_report), "do not write report.html (no gnuplot needed)");
+  // Scoring options (h6): kept apart from the shared option block above.
+  double score_skip = 0.0, window_s = 60.0;
+  po::options_description scoring("scoring");
+  scoring.add_options()("score-skip", po::value(&score_skip)->default_value(0.0),
+                        "seconds at the start of every trial left out of all scores (the "
+                        "windows then count from there)")(
+      "window", po::value(&window_s)->default_value(60.0),
+      "length of the error windows in seconds (every window of the trial is scored)");
+  opts.add(scoring);
   po::variables_map vm;
   try {
     po::store(po::command_line_parser(argc, argv).options(opts).run(), vm);
@@ -110,6 +121,13 @@ int cmd_compare(int argc, char** argv) {
   core::eval::CompareOptions options;
   options.jobs = jobs;
   options.alignment_skip_s = skip;
+  options.score_skip_s = score_skip;
+  options.window_s = window_s;
+  if (!(window_s > 0.0) || !(score_skip >= 0.0)) {
+    std::cerr << "kinfuse compare: --window must be > 0 and --score-skip >= 0 (got " << window_s
+              << ", " << score_skip << ")\n";
+    return 2;
+  }
   const std::size_t total = variants.size() * recordings.size();
   std::size_t done = 0;
   options.on_done = [&](const core::eval::TrialResult& r) {
@@ -126,6 +144,10 @@ int cmd_compare(int argc, char** argv) {
   const std::filesystem::path dir(out_dir);
   core::eval::write_metrics_csv(dir / "metrics.csv", results);
   core::eval::write_cost_csv(dir / "cost.csv", results);
+  core::eval::write_events_csvs(dir, results);
+  for (const auto& r : results)
+    for (const auto& w : r.warnings)
+      std::cerr << "warning: " << r.recording << " x " << r.variant << ": " << w << "\n";
   std::cout << core::eval::format_summary_table(results);
   const std::string paper_md = core::eval::format_paper_comparison_markdown(results);
   if (!markdown.empty()) {

@@ -13,6 +13,7 @@
 #include "kinfuse_core/chain.hpp"
 #include "kinfuse_core/config.hpp"
 #include "kinfuse_core/estimate_writers.hpp"
+#include "kinfuse_core/eval/run_checks.hpp"
 #include "kinfuse_core/loader.hpp"
 #include "kinfuse_core/topology.hpp"
 
@@ -134,13 +135,15 @@ int cmd_run(int argc, char** argv) {
   core::RunOptions options;
   options.progress = [&](double t, std::size_t frames) { progress.update(t, frames); };
   core::RunSummary summary;
+  core::eval::RunChecks checks(chain, *driver, outputs);  // gait events, plausibility (h6)
   try {
-    summary = core::run_recording(chain, *driver, outputs, options);
+    summary = core::run_recording(chain, checks.driver(), checks.sink(), options);
   } catch (...) {
     progress.clear();
     throw;
   }
   progress.clear();
+  checks.finish(out, std::cerr);
   if (!quiet) {
     std::printf(
         "%s: %zu samples, %.2f s of recording, %zu root switches, %zu no-load samples, "

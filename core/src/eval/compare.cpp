@@ -5,6 +5,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <deque>
 #include <iomanip>
 #include <map>
 #include <mutex>
@@ -12,8 +13,12 @@
 #include <thread>
 
 #include "kinfuse/errors.hpp"
+#include "kinfuse/kinematics.hpp"
 #include "kinfuse_core/estimate_writers.hpp"
 #include "kinfuse_core/eval/alignment.hpp"
+#include "kinfuse_core/eval/plausibility.hpp"
+#include "kinfuse_core/eval/streaming.hpp"
+#include "kinfuse_core/events.hpp"
 #include "kinfuse_core/loader.hpp"
 #include "kinfuse_core/topology.hpp"
 
@@ -40,27 +45,6 @@ std::string normalise_override(std::string text) {
 bool is_right_side(std::string_view name) {
   return name.rfind("r_", 0) == 0 || name.find("right") != std::string_view::npos;
 }
-
-// A SensorDriver that forwards to another one and shows every frame read to a callback, so the
-// reference columns (which the chain output does not carry) can be collected in step with the
-// engine's outputs: run_recording() steps every frame it reads exactly once, in order.
-class TeeDriver final : public SensorDriver {
- public:
-  TeeDriver(SensorDriver& inner, std::function<void(const Frame&)> on_frame)
-      : inner_(inner), on_frame_(std::move(on_frame)) {}
-  void open(const std::string& location) override { inner_.open(location); }
-  const RecordingLayout& layout() const override { return inner_.layout(); }
-  bool read(Frame& frame) override {
-    const bool more = inner_.read(frame);
-    if (more) on_frame_(frame);
-    return more;
-  }
-  std::string recording_description() const override { return inner_.recording_description(); }
-
- private:
-  SensorDriver& inner_;
-  std::function<void(const Frame&)> on_frame_;
-};
 
 // Where in the frame / chain output one scored quantity is found.
 struct JointTarget {
@@ -128,61 +112,232 @@ std::vector<SegmentTarget> segment_targets(Chain& chain, const RecordingLayout& 
   return out;
 }
 
-// The recorded series of one run: references from the frames, estimates from the outputs.
-struct Series {
-  std::vector<double> t_frame, t_out;
-  std::vector<std::vector<double>> ref_angle, est_angle;  // [joint * 3 + axis][sample], degrees
-  std::vector<std::vector<Quat>> ref_q, est_q;            // [segment target][sample]
-  std::vector<std::uint8_t> right_root;
-};
-
 void add_rows(TrialResult& res, const std::string& target, const std::string& axis,
               const std::vector<WindowScore>& scores) {
   for (const auto& s : scores)
     res.metrics.push_back({res.recording, res.variant, target, axis, s.window, s});
 }
 
-std::size_t index_at_or_after(const std::vector<double>& t, double time) {
-  return static_cast<std::size_t>(std::lower_bound(t.begin(), t.end(), time) - t.begin());
-}
+constexpr std::size_t kCyclePoints = 101;
 
-// One stride at `t_from` or after: from a switch to a right-side root (start of an RL period) to
-// the next one; 2.5 s from t_from where the root does not alternate (single segment, one root).
-std::pair<std::size_t, std::size_t> pick_stride(const std::vector<double>& t,
-                                                const std::vector<std::uint8_t>& right_root,
-                                                double t_from) {
-  const std::size_t from = std::max<std::size_t>(1, index_at_or_after(t, t_from));
-  auto next_rl_start = [&](std::size_t i) {
-    for (; i < t.size(); ++i)
-      if (right_root[i] && !right_root[i - 1]) return i;
-    return t.size();
-  };
-  const std::size_t a = next_rl_start(from);
-  const std::size_t b = a < t.size() ? next_rl_start(a + 1) : t.size();
-  if (a < t.size() && b < t.size() && t[b] - t[a] < 4.0 && t[a] - t_from < 4.0) return {a, b + 1};
-  return {std::min(from, t.size()), index_at_or_after(t, t_from + 2.5)};
-}
-
-void extract_strides(const Series& s, std::size_t joints, TrialResult& res) {
-  if (s.t_out.size() < 2) return;
-  const double t0 = s.t_out.front();
-  for (int minute : {1, 5, 10, 15}) {
-    const double from = t0 + 60.0 * (minute - 1) + 5.0;  // past the start-up and first steps
-    if (from > s.t_out.back() - 1.0) continue;
-    const auto [a, b] = pick_stride(s.t_out, s.right_root, from);
-    if (b <= a + 1) continue;
-    StrideExcerpt ex;
-    ex.slot = "min" + std::to_string(minute);
-    ex.t.assign(s.t_out.begin() + a, s.t_out.begin() + b);
-    ex.right_root.assign(s.right_root.begin() + a, s.right_root.begin() + b);
-    for (std::size_t j = 0; j < joints; ++j) {
-      const auto& e = s.est_angle[j * 3];
-      const auto& r = s.ref_angle[j * 3];
-      ex.est_deg.emplace_back(e.begin() + a, e.begin() + b);
-      ex.ref_deg.emplace_back(r.begin() + a, r.begin() + b);
-    }
-    res.strides.push_back(std::move(ex));
+// Mean and SD per point by Welford's method (one stride at a time).
+struct PointStats {
+  std::vector<std::size_t> n = std::vector<std::size_t>(kCyclePoints, 0);
+  std::vector<double> mean = std::vector<double>(kCyclePoints, 0.0);
+  std::vector<double> m2 = std::vector<double>(kCyclePoints, 0.0);
+  void add(std::size_t i, double v) {
+    if (!std::isfinite(v)) return;
+    ++n[i];
+    const double d = v - mean[i];
+    mean[i] += d / static_cast<double>(n[i]);
+    m2[i] += d * (v - mean[i]);
   }
+  void result(std::vector<double>& m, std::vector<double>& sd) const {
+    m.assign(kCyclePoints, kNaN);
+    sd.assign(kCyclePoints, kNaN);
+    for (std::size_t i = 0; i < kCyclePoints; ++i) {
+      if (n[i] > 0) m[i] = mean[i];
+      if (n[i] > 1) sd[i] = std::sqrt(m2[i] / static_cast<double>(n[i] - 1));
+    }
+  }
+};
+
+struct Running {
+  std::size_t n = 0;
+  double mean = 0.0, m2 = 0.0;
+  void add(double v) {
+    if (!std::isfinite(v)) return;
+    ++n;
+    const double d = v - mean;
+    mean += d / static_cast<double>(n);
+    m2 += d * (v - mean);
+  }
+  double sd() const { return n > 1 ? std::sqrt(m2 / static_cast<double>(n - 1)) : kNaN; }
+  double mean_or_nan() const { return n ? mean : kNaN; }
+};
+
+// The flexion of one joint over its side's steady strides: % gait cycle curves, ROM and peak
+// timing errors. Holds the samples of one stride at a time.
+class CycleAccumulator {
+ public:
+  CycleAccumulator(std::string joint, std::vector<events::Stride> strides)
+      : joint_(std::move(joint)), strides_(std::move(strides)) {}
+  void add(double t, double est, double ref) {
+    while (next_ < strides_.size() && t > strides_[next_].t_end) close();
+    if (next_ < strides_.size() && t >= strides_[next_].t_begin) {
+      t_.push_back(t);
+      e_.push_back(est);
+      r_.push_back(ref);
+    }
+  }
+  void finish() {
+    while (next_ < strides_.size()) close();
+  }
+  CycleCurve curve() const {
+    CycleCurve c;
+    c.joint = joint_;
+    c.strides = used_;
+    est_.result(c.est_mean, c.est_sd);
+    ref_.result(c.ref_mean, c.ref_sd);
+    return c;
+  }
+  StrideErrors errors() const {
+    StrideErrors s;
+    s.joint = joint_;
+    s.strides = rom_err_.n;
+    s.rom_ref_mean = rom_ref_.mean_or_nan();
+    s.rom_est_mean = rom_est_.mean_or_nan();
+    s.rom_err_mean = rom_err_.mean_or_nan();
+    s.rom_err_sd = rom_err_.sd();
+    s.peak_err_mean = peak_err_.mean_or_nan();
+    s.peak_err_sd = peak_err_.sd();
+    return s;
+  }
+
+ private:
+  void close() {
+    const events::Stride& st = strides_[next_];
+    const double T = st.t_end - st.t_begin;
+    // Needs samples at both ends (a stride cut by the end of the data is dropped).
+    if (t_.size() >= 10 && t_.front() - st.t_begin < 0.05 * T && st.t_end - t_.back() < 0.05 * T) {
+      ++used_;
+      std::size_t k = 0;
+      for (std::size_t p = 0; p < kCyclePoints; ++p) {
+        const double tp = st.t_begin + T * static_cast<double>(p) / 100.0;
+        while (k + 1 < t_.size() && t_[k + 1] < tp) ++k;
+        const std::size_t k1 = std::min(k + 1, t_.size() - 1);
+        const double span = t_[k1] - t_[k];
+        const double f = span > 0.0 ? std::clamp((tp - t_[k]) / span, 0.0, 1.0) : 0.0;
+        est_.add(p, e_[k] + f * (e_[k1] - e_[k]));
+        ref_.add(p, r_[k] + f * (r_[k1] - r_[k]));
+      }
+      double emin = INFINITY, emax = -INFINITY, rmin = INFINITY, rmax = -INFINITY;
+      std::size_t ipe = 0, ipr = 0;
+      for (std::size_t i = 0; i < t_.size(); ++i) {
+        if (std::isfinite(e_[i])) {
+          if (e_[i] > emax) ipe = i;
+          emin = std::min(emin, e_[i]);
+          emax = std::max(emax, e_[i]);
+        }
+        if (std::isfinite(r_[i])) {
+          if (r_[i] > rmax) ipr = i;
+          rmin = std::min(rmin, r_[i]);
+          rmax = std::max(rmax, r_[i]);
+        }
+      }
+      if (std::isfinite(emax) && std::isfinite(rmax)) {
+        rom_est_.add(emax - emin);
+        rom_ref_.add(rmax - rmin);
+        rom_err_.add((emax - emin) - (rmax - rmin));
+        double d = 100.0 * (t_[ipe] - t_[ipr]) / T;
+        if (d > 50.0) d -= 100.0;
+        if (d < -50.0) d += 100.0;
+        peak_err_.add(d);
+      }
+    }
+    // The last sample may also open the next stride (heel strike to heel strike).
+    const bool carry =
+        next_ + 1 < strides_.size() && !t_.empty() && t_.back() >= strides_[next_ + 1].t_begin;
+    const double ct = carry ? t_.back() : 0.0, ce = carry ? e_.back() : 0.0,
+                 cr = carry ? r_.back() : 0.0;
+    t_.clear();
+    e_.clear();
+    r_.clear();
+    if (carry) {
+      t_.push_back(ct);
+      e_.push_back(ce);
+      r_.push_back(cr);
+    }
+    ++next_;
+  }
+  std::string joint_;
+  std::vector<events::Stride> strides_;
+  std::size_t next_ = 0, used_ = 0;
+  std::vector<double> t_, e_, r_;
+  PointStats est_, ref_;
+  Running rom_est_, rom_ref_, rom_err_, peak_err_;
+};
+
+// Bland-Altman accumulation with a bounded, evenly decimated point set.
+class BlandAltmanAccumulator {
+ public:
+  explicit BlandAltmanAccumulator(std::string joint) { ba_.joint = std::move(joint); }
+  void add(double est, double ref, double diff) {
+    if (!std::isfinite(est) || !std::isfinite(ref) || !std::isfinite(diff)) return;
+    diff_.add(diff);
+    if (count_++ % step_ == 0) {
+      ba_.mean.push_back(0.5 * (est + ref));
+      ba_.diff.push_back(diff);
+      if (ba_.mean.size() >= kMaxPoints) {
+        std::size_t w = 0;
+        for (std::size_t i = 0; i < ba_.mean.size(); i += 2, ++w) {
+          ba_.mean[w] = ba_.mean[i];
+          ba_.diff[w] = ba_.diff[i];
+        }
+        ba_.mean.resize(w);
+        ba_.diff.resize(w);
+        step_ *= 2;
+      }
+    }
+  }
+  BlandAltman result() const {
+    BlandAltman b = ba_;
+    b.n = diff_.n;
+    b.bias = diff_.mean_or_nan();
+    b.sd = diff_.sd();
+    return b;
+  }
+
+ private:
+  static constexpr std::size_t kMaxPoints = 4096;
+  BlandAltman ba_;
+  Running diff_;
+  std::size_t count_ = 0, step_ = 1;
+};
+
+// The time interval of each "one stride" panel (paper minutes 1, 5, 10, 15).
+struct StrideSlot {
+  std::string slot;
+  double a = 0.0, b = 0.0;
+  bool from_events = false;
+};
+
+std::vector<StrideSlot> stride_slots(const std::vector<events::Stride>& strides,
+                                     const std::vector<events::FootSource>& feet, double t_from,
+                                     double t_last) {
+  std::size_t foot = 0;
+  for (std::size_t f = 0; f < feet.size(); ++f)
+    if (feet[f].side > 0) {
+      foot = f;
+      break;
+    }
+  std::vector<StrideSlot> out;
+  for (int minute : {1, 5, 10, 15}) {
+    const double w = t_from + 60.0 * (minute - 1);
+    if (w > t_last - 1.0) continue;
+    StrideSlot s;
+    s.slot = "min" + std::to_string(minute);
+    bool found = false;
+    for (const events::Stride& st : strides) {
+      if (st.foot != foot || !st.steady || st.t_begin < w) continue;
+      if (st.t_begin >= w + 60.0) break;
+      s.a = st.t_begin;
+      s.b = st.t_end;
+      s.from_events = true;
+      found = true;
+      break;
+    }
+    if (!found && !feet.empty()) continue;  // no steady stride in this minute
+    if (!found) {
+      // No insoles: 2.5 s well past the start-up (minute 1: 40 % into the trial, at most 20 s).
+      const double from = minute == 1 ? t_from + std::min(20.0, 0.4 * (t_last - t_from)) : w + 5.0;
+      if (from + 2.5 > t_last) continue;
+      s.a = from;
+      s.b = from + 2.5;
+    }
+    out.push_back(s);
+  }
+  return out;
 }
 
 std::string format_number(double v, int precision = 3) {
@@ -307,69 +462,227 @@ TrialResult run_trial(const VariantSpec& variant, const RecordingSpec& recording
     const auto segments = segment_targets(chain, layout);
     for (const auto& j : joints) res.joints.push_back(j.name);
     for (const auto& s : segments) res.segments_scored.push_back(s.name);
+    const std::size_t J = joints.size(), K = segments.size();
 
-    Series s;
-    s.ref_angle.resize(joints.size() * 3);
-    s.est_angle.resize(joints.size() * 3);
-    s.ref_q.resize(segments.size());
-    s.est_q.resize(segments.size());
-    TeeDriver tee(*driver, [&](const Frame& f) {
-      s.t_frame.push_back(f.t);
-      for (std::size_t j = 0; j < joints.size(); ++j)
+    // Pass 1, during the run: gait events, the plausibility check, the online quaternion-average
+    // sums, and one spilled record per sample:
+    //   t, right_root, est angles [3J], ref angles [3J], q_ref [4K], q_est [4K].
+    const std::size_t cols = 2 + 6 * J + 8 * K;
+    const std::size_t ref_cols = 3 * J + 4 * K;
+    SpillFile spill(cols);
+    events::GaitEventDetector detector(events::feet_of(topology, layout),
+                                       events::thresholds_of(topology));
+    PlausibilityCheck plausibility(chain);
+    std::vector<WorldAlignmentAccumulator> align(K);
+    std::deque<std::vector<double>> pending;  // reference rows read but not yet stepped
+    std::vector<double> rec(cols);
+    double t_first = kNaN, t_last = kNaN;
+    std::size_t outputs = 0;
+    events::TapDriver tap(*driver, [&](const Frame& f) {
+      detector.add(f);
+      std::vector<double> row(ref_cols);
+      for (std::size_t j = 0; j < J; ++j)
         for (int a = 0; a < 3; ++a) {
           const int idx = joints[j].ref_index[a];
-          s.ref_angle[j * 3 + a].push_back(
-              idx >= 0 ? kDeg * f.reference_scalars[static_cast<std::size_t>(idx)] : kNaN);
+          row[j * 3 + a] =
+              idx >= 0 ? kDeg * f.reference_scalars[static_cast<std::size_t>(idx)] : kNaN;
         }
-      for (std::size_t k = 0; k < segments.size(); ++k) {
+      for (std::size_t k = 0; k < K; ++k) {
         const ReferenceOrientation& r = f.reference_quats[segments[k].ref_index];
-        s.ref_q[k].push_back(r.valid ? r.q : Quat(kNaN, kNaN, kNaN, kNaN));
+        const Quat q = r.valid ? r.q : Quat(kNaN, kNaN, kNaN, kNaN);
+        double* d = row.data() + 3 * J + 4 * k;
+        d[0] = q.w();
+        d[1] = q.x();
+        d[2] = q.y();
+        d[3] = q.z();
       }
+      pending.push_back(std::move(row));
     });
     FunctionSink sink([&](const ChainOutput& out) {
-      s.t_out.push_back(out.t);
-      s.right_root.push_back(is_right_side(out.root_name) ? 1 : 0);
-      for (std::size_t j = 0; j < joints.size(); ++j)
+      plausibility.write(out);
+      if (pending.empty())
+        throw UsageError("compare: an output without a frame read before it (t = " +
+                         std::to_string(out.t) + " s)");
+      const std::vector<double>& ref = pending.front();
+      if (outputs == 0) t_first = out.t;
+      t_last = out.t;
+      ++outputs;
+      rec[0] = out.t;
+      rec[1] = is_right_side(out.root_name) ? 1.0 : 0.0;
+      for (std::size_t j = 0; j < J; ++j)
         for (int a = 0; a < 3; ++a)
-          s.est_angle[j * 3 + a].push_back(kDeg * out.joint_angles[joints[j].chain_index][a]);
-      for (std::size_t k = 0; k < segments.size(); ++k) {
+          rec[2 + j * 3 + a] = kDeg * out.joint_angles[joints[j].chain_index][a];
+      std::copy(ref.begin(), ref.begin() + 3 * J, rec.begin() + 2 + 3 * J);
+      for (std::size_t k = 0; k < K; ++k) {
+        const double* qr = ref.data() + 3 * J + 4 * k;
+        const Quat q_ref(qr[0], qr[1], qr[2], qr[3]);
         const Quat& q = out.segments[segments[k].chain_index].q;
-        s.est_q[k].push_back(segments[k].imu_frame ? q * segments[k].q_si : q);
+        const Quat q_est = segments[k].imu_frame ? q * segments[k].q_si : q;
+        std::copy(qr, qr + 4, rec.begin() + 2 + 6 * J + 4 * k);
+        double* d = rec.data() + 2 + 6 * J + 4 * K + 4 * k;
+        d[0] = q_est.w();
+        d[1] = q_est.x();
+        d[2] = q_est.y();
+        d[3] = q_est.z();
+        if (out.t >= t_first + options.alignment_skip_s) align[k].add(q_ref, q_est);
       }
+      spill.append(rec.data());
+      pending.pop_front();
     });
-    res.summary = run_recording(chain, tee, sink);
-    if (s.t_frame.size() != s.t_out.size())
-      throw UsageError("compare: " + std::to_string(s.t_frame.size()) + " frames read but " +
-                       std::to_string(s.t_out.size()) + " outputs");
+    res.summary = run_recording(chain, tap, sink);
+    if (!pending.empty() || outputs == 0)
+      throw UsageError("compare: " + std::to_string(detector.frames()) + " frames read but " +
+                       std::to_string(outputs) + " outputs");
     res.step_us_per_sample =
         res.summary.samples > 0 ? 1e6 * res.summary.step_wall_s / res.summary.samples : kNaN;
+    res.feet = detector.feet();
+    res.events = detector.events();
+    res.score_from_s = t_first + std::max(0.0, options.score_skip_s);
+    const auto strides = events::strides_of(res.events, res.feet.size(), res.score_from_s);
+    res.gait = events::gait_parameters(res.events, res.feet.size(), strides);
 
-    const auto windows = paper_windows(s.t_out.front(), s.t_out.back());
-    for (std::size_t j = 0; j < joints.size(); ++j)
-      for (int a = 0; a < 3; ++a) {
-        if (joints[j].ref_index[a] < 0) continue;
-        const auto& est = s.est_angle[j * 3 + a];
-        const auto& ref = s.ref_angle[j * 3 + a];
-        add_rows(res, joints[j].name, kAxes[a],
-                 score_windows(s.t_out, angle_errors_deg(est, ref), est, ref, windows));
-      }
-    for (std::size_t k = 0; k < segments.size(); ++k) {
+    std::vector<Quat> q_we(K);
+    for (std::size_t k = 0; k < K; ++k) {
+      const WorldAlignment al = align[k].result(options.alignment_skip_s);
+      q_we[k] = al.q_we;
       OrientationTrace trace;
       trace.segment = segments[k].name;
-      const WorldAlignment al =
-          estimate_world_alignment(s.ref_q[k], s.est_q[k], s.t_out, options.alignment_skip_s);
       trace.q_we = al.q_we;
       trace.alignment_samples = al.samples;
-      const auto err = orientation_errors_deg(s.ref_q[k], s.est_q[k], al.q_we);
-      add_rows(res, segments[k].name, "orientation", score_windows(s.t_out, err, {}, {}, windows));
-      const std::size_t stride = std::max<std::size_t>(1, err.size() / 2000);
-      for (std::size_t i = 0; i < err.size(); i += stride) {
-        trace.t.push_back(s.t_out[i]);
-        trace.err_deg.push_back(err[i]);
-      }
       res.orientation.push_back(std::move(trace));
     }
-    extract_strides(s, joints.size(), res);
+
+    // Pass 2 over the spilled records: windows, whole trial, curves, Bland-Altman, strides.
+    struct SeriesRef {
+      std::size_t joint = 0;
+      int axis = 0;
+      bool orientation = false;
+    };
+    std::vector<SeriesRef> series;
+    std::vector<bool> with_r;
+    for (std::size_t j = 0; j < J; ++j)
+      for (int a = 0; a < 3; ++a)
+        if (joints[j].ref_index[a] >= 0) {
+          series.push_back({j, a, false});
+          with_r.push_back(true);
+        }
+    for (std::size_t k = 0; k < K; ++k) {
+      series.push_back({k, 0, true});
+      with_r.push_back(false);
+    }
+    WindowedScorer scorer(series.size(), with_r, {res.score_from_s, options.window_s});
+    std::vector<CycleAccumulator> cycles;
+    std::vector<BlandAltmanAccumulator> ba;
+    std::vector<int> cycle_of(J, -1);
+    for (std::size_t j = 0; j < J; ++j) {
+      if (joints[j].ref_index[0] < 0) continue;
+      ba.emplace_back(joints[j].name);
+      if (res.feet.empty()) continue;
+      std::size_t foot = 0;
+      const int side = events::side_of_name(joints[j].name);
+      for (std::size_t f = 0; f < res.feet.size(); ++f)
+        if (side != 0 && res.feet[f].side == side) foot = f;
+      std::vector<events::Stride> mine;
+      for (const auto& st : strides)
+        if (st.foot == foot && st.steady) mine.push_back(st);
+      cycle_of[j] = static_cast<int>(cycles.size());
+      cycles.emplace_back(joints[j].name, std::move(mine));
+    }
+    const auto slots = stride_slots(strides, res.feet, res.score_from_s, t_last);
+    for (const auto& sl : slots) {
+      StrideExcerpt ex;
+      ex.slot = sl.slot;
+      ex.from_events = sl.from_events;
+      ex.est_deg.resize(J);
+      ex.ref_deg.resize(J);
+      res.strides.push_back(std::move(ex));
+    }
+    const std::size_t trace_stride = std::max<std::size_t>(1, outputs / 2000);
+    std::vector<double> err(series.size()), est(series.size()), ref(series.size());
+    std::size_t index = 0;
+    spill.scan([&](const double* r) {
+      const double t = r[0];
+      const double* e_ang = r + 2;
+      const double* r_ang = r + 2 + 3 * J;
+      const double* q_r = r + 2 + 6 * J;
+      const double* q_e = r + 2 + 6 * J + 4 * K;
+      for (std::size_t i = 0; i < series.size(); ++i) {
+        const SeriesRef& sr = series[i];
+        if (!sr.orientation) {
+          const std::size_t c = sr.joint * 3 + static_cast<std::size_t>(sr.axis);
+          est[i] = e_ang[c];
+          ref[i] = r_ang[c];
+          err[i] = wrap_angle_difference_deg(est[i], ref[i]);
+        } else {
+          const std::size_t k = sr.joint;
+          const Quat a(q_r[4 * k], q_r[4 * k + 1], q_r[4 * k + 2], q_r[4 * k + 3]);
+          const Quat b(q_e[4 * k], q_e[4 * k + 1], q_e[4 * k + 2], q_e[4 * k + 3]);
+          err[i] = valid_quat(a) && valid_quat(b)
+                       ? kDeg * angle_between(a.normalized(), q_we[k] * b.normalized())
+                       : kNaN;
+          est[i] = ref[i] = kNaN;
+          if (index % trace_stride == 0) {
+            res.orientation[k].t.push_back(t);
+            res.orientation[k].err_deg.push_back(err[i]);
+          }
+        }
+      }
+      scorer.add(t, err.data(), est.data(), ref.data());
+      if (t >= res.score_from_s) {
+        std::size_t b = 0;
+        for (std::size_t j = 0; j < J; ++j) {
+          if (joints[j].ref_index[0] < 0) continue;
+          const double e = e_ang[3 * j], f = r_ang[3 * j];
+          ba[b++].add(e, f, wrap_angle_difference_deg(e, f));
+          if (cycle_of[j] >= 0) cycles[static_cast<std::size_t>(cycle_of[j])].add(t, e, f);
+        }
+      }
+      for (std::size_t s = 0; s < slots.size(); ++s) {
+        const bool in = slots[s].from_events ? (t >= slots[s].a && t <= slots[s].b)
+                                             : (t >= slots[s].a && t < slots[s].b);
+        if (!in) continue;
+        StrideExcerpt& ex = res.strides[s];
+        ex.t.push_back(t);
+        ex.right_root.push_back(r[1] > 0.5 ? 1 : 0);
+        for (std::size_t j = 0; j < J; ++j) {
+          ex.est_deg[j].push_back(e_ang[3 * j]);
+          ex.ref_deg[j].push_back(r_ang[3 * j]);
+        }
+      }
+      ++index;
+    });
+    const auto scores = scorer.finish();
+    for (std::size_t i = 0; i < series.size(); ++i) {
+      const SeriesRef& sr = series[i];
+      if (sr.orientation)
+        add_rows(res, segments[sr.joint].name, "orientation", scores[i]);
+      else
+        add_rows(res, joints[sr.joint].name, kAxes[sr.axis], scores[i]);
+    }
+    if (!scores.empty())
+      for (const auto& w : scores.front())
+        if (w.window != "all") res.windows.push_back(w.window);
+    res.strides.erase(std::remove_if(res.strides.begin(), res.strides.end(),
+                                     [](const StrideExcerpt& e) { return e.t.size() < 2; }),
+                      res.strides.end());
+    for (auto& c : cycles) {
+      c.finish();
+      res.cycles.push_back(c.curve());
+      res.stride_errors.push_back(c.errors());
+    }
+    for (const auto& b : ba) res.bland_altman.push_back(b.result());
+    res.warnings = plausibility.warnings();
+    for (std::size_t j = 0; j < J; ++j) {
+      const MetricRow* m = nullptr;
+      for (const auto& row : res.metrics)
+        if (row.target == joints[j].name && row.axis == "flex" && row.window == "all") m = &row;
+      if (m && std::isfinite(m->score.r) && m->score.r < -0.5)
+        res.warnings.push_back(joints[j].name +
+                               ": estimated flexion anti-correlates with the "
+                               "reference (r = " +
+                               format_number(m->score.r, 3) +
+                               "): its sign is inverted (proximal and distal swapped?)");
+    }
   } catch (const std::exception& e) {
     TrialResult failed;
     failed.recording = res.recording;
@@ -427,6 +740,21 @@ void write_metrics_csv(const std::filesystem::path& path, const std::vector<Tria
           format_number(s.r, 5).c_str(), format_number(s.drift_per_minute, 5).c_str());
     }
   file.commit();
+}
+
+std::vector<std::filesystem::path> write_events_csvs(const std::filesystem::path& dir,
+                                                     const std::vector<TrialResult>& results) {
+  std::vector<std::filesystem::path> written;
+  std::vector<std::string> done;
+  for (const auto& r : results) {
+    if (!r.error.empty() || r.feet.empty()) continue;
+    if (std::find(done.begin(), done.end(), r.recording) != done.end()) continue;
+    done.push_back(r.recording);
+    const auto path = dir / (r.recording + "_events.csv");
+    events::write_events_csv(path, r.feet, r.events);
+    written.push_back(path);
+  }
+  return written;
 }
 
 void write_cost_csv(const std::filesystem::path& path, const std::vector<TrialResult>& results) {

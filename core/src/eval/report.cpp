@@ -125,11 +125,19 @@ const MetricRow* find_row(const TrialResult& r, const std::string& target, const
 
 std::string window_title(const std::string& w) {
   if (w == "all") return "ALL";
-  return w.substr(3) + " MIN";
+  if (w.rfind("min", 0) == 0) return w.substr(3) + " MIN";
+  return w;
+}
+
+// The window labels of a result in order, then "all".
+std::vector<std::string> windows_of(const TrialResult& r) {
+  std::vector<std::string> w = r.windows;
+  w.push_back("all");
+  return w;
 }
 
 const char* kPreamble =
-    "set terminal svg size %d,%d dynamic noenhanced font 'sans,9' background rgb 'white'\n"
+    "set terminal svg size %d,%d dynamic noenhanced font 'sans,12' background rgb 'white'\n"
     "set output '%s'\n"
     "set datafile missing 'nan'\n"
     "set grid ytics lc rgb '#e8e8e8'\n"
@@ -184,15 +192,15 @@ std::string stride_figure(FigureMaker& fm, const TrialResult& r, const std::stri
   const std::size_t rows = r.joints.size();
   const std::size_t cols = r.strides.size();
   // Margins and spacing in pixels turned into screen fractions (they must not grow with rows).
-  const int width = std::max(520, 220 * static_cast<int>(cols) + 60);
-  const int height = 130 * static_cast<int>(rows) + 70;
+  const int width = std::min(1300, std::max(560, 300 * static_cast<int>(cols) + 80));
+  const int height = 170 * static_cast<int>(rows) + 80;
   const double h = height, w = width;
   std::ostringstream gp;
   gp << "set multiplot layout " << rows << "," << cols << " margins " << num(45.0 / w) << ","
-     << num(1.0 - 10.0 / w) << "," << num(40.0 / h) << "," << num(1.0 - 45.0 / h) << " spacing "
-     << num(25.0 / w) << "," << num(38.0 / h) << " title '" << gp_text(r.variant)
+     << num(1.0 - 10.0 / w) << "," << num(45.0 / h) << "," << num(1.0 - 50.0 / h) << " spacing "
+     << num(45.0 / w) << "," << num(48.0 / h) << " title '" << gp_text(r.variant)
      << ": one stride; solid estimate, dashed reference, grey RL (right root)'\n";
-  gp << "set style fill solid 1.0 noborder\nset tics font ',8'\nset format x '%.1f'\n";
+  gp << "set style fill solid 1.0 noborder\nset tics font ',11'\nset format x '%.1f'\n";
   for (std::size_t c = 0; c < cols; ++c) {
     const StrideExcerpt& ex = r.strides[c];
     const auto file = fm.data_path(tag + "_stride" + std::to_string(c) + ".dat");
@@ -241,8 +249,10 @@ std::string box_figure(FigureMaker& fm, const std::string& tag, const std::strin
   const int rows = (n + cols - 1) / cols;
   std::ostringstream gp;
   gp << "set multiplot layout " << rows << "," << cols << " title '" << gp_text(title) << "'\n";
+  std::size_t most = 1;
+  for (const auto& p : panels) most = std::max(most, p.boxes.size());
   gp << "set boxwidth 0.5\nset style fill solid 0.35 border lc rgb '#1f5fa8'\n"
-     << "set tics font ',8'\nset ylabel '|error| (deg)' offset 1.5,0\nset yrange [0:*]\n";
+     << "set tics font ',11'\nset ylabel '|error| (deg)' offset 1.5,0\nset yrange [0:*]\n";
   for (int p = 0; p < n; ++p) {
     const BoxPanel& panel = panels[static_cast<std::size_t>(p)];
     const auto file = fm.data_path(tag + "_box" + std::to_string(p) + ".dat");
@@ -260,7 +270,8 @@ std::string box_figure(FigureMaker& fm, const std::string& tag, const std::strin
           "'' using 1:7:7:7:7 with candlesticks lw 2.5 lc rgb '#c0392b' fs empty notitle\n";
   }
   gp << "unset multiplot\n";
-  return fm.render(std::max(430, 230 * cols + 40), 200 * rows + 40, gp.str());
+  const int per_panel = std::max(300, static_cast<int>(most) * 26 + 90);
+  return fm.render(std::min(1300, per_panel * cols + 40), 250 * rows + 50, gp.str());
 }
 
 std::string joint_box_figure(FigureMaker& fm, const TrialResult& r, const std::string& tag) {
@@ -268,15 +279,16 @@ std::string joint_box_figure(FigureMaker& fm, const TrialResult& r, const std::s
   for (const auto& j : r.joints) {
     BoxPanel p;
     p.title = j + " flexion";
-    for (const char* w : {"min1", "min5", "min10", "min15", "all"}) {
+    for (const std::string& w : windows_of(r)) {
       const MetricRow* m = find_row(r, j, "flex", w);
       if (!m) continue;
-      p.labels.push_back(window_title(w));
+      p.labels.push_back(w == "all" ? "ALL" : (w.rfind("min", 0) == 0 ? w.substr(3) : w));
       p.boxes.push_back(m->score.abs_error);
     }
     if (!p.boxes.empty()) panels.push_back(std::move(p));
   }
-  return box_figure(fm, tag, r.variant + ": absolute flexion error per window", panels, 3);
+  return box_figure(fm, tag, r.variant + ": absolute flexion error per window", panels,
+                    r.windows.size() > 8 ? 2 : 3);
 }
 
 std::string orientation_box_figure(FigureMaker& fm, const TrialResult& r, const std::string& tag) {
@@ -306,7 +318,7 @@ std::string orientation_trace_figure(FigureMaker& fm, const TrialResult& r,
   gp << "set title '" << gp_text(r.variant) << ": orientation error over time'\n"
      << "set xlabel 't (s)'\nset ylabel 'deg'\nset yrange [0:"
      << (y_max > 0.0 ? num(std::max(1.0, y_max), 2) : std::string("*"))
-     << "]\nset key top right font ',8'\nplot ";
+     << "]\nset key top right font ',11'\nplot ";
   for (std::size_t k = 0; k < r.orientation.size(); ++k) {
     const OrientationTrace& tr = r.orientation[k];
     const auto file = fm.data_path(tag + "_ori" + std::to_string(k) + ".dat");
@@ -320,14 +332,111 @@ std::string orientation_trace_figure(FigureMaker& fm, const TrialResult& r,
   return fm.render(520, 260, gp.str());
 }
 
+const char* kPalette[] = {"#1f5fa8", "#c0392b", "#27ae60", "#8e44ad", "#d35400", "#16a085"};
+
+// Mean +- SD of every variant's flexion and of the reference over % gait cycle, one panel per
+// joint, all variants on one axis with one scale (the reference from the first variant: it is
+// the same recording).
+std::string gait_cycle_figure(FigureMaker& fm, const std::vector<const TrialResult*>& rows,
+                              const std::string& tag) {
+  std::vector<std::string> joints;
+  for (const auto* r : rows)
+    for (const auto& c : r->cycles)
+      if (c.strides > 0 && std::find(joints.begin(), joints.end(), c.joint) == joints.end())
+        joints.push_back(c.joint);
+  if (joints.empty()) return {};
+  const int n = static_cast<int>(joints.size());
+  const int cols = std::min(3, n), prow = (n + cols - 1) / cols;
+  const int width = std::min(1300, 420 * cols + 40), height = 300 * prow + 90;
+  std::ostringstream gp;
+  gp << "set multiplot layout " << prow << "," << cols
+     << " title 'Flexion over the gait cycle: mean +- SD of the steady strides (grey: reference)'"
+     << "\nset tics font ',11'\nset xrange [0:100]\nset xtics 0,20,100\n"
+        "set xlabel '% gait cycle' offset 0,0.5\nset ylabel 'deg' offset 1.5,0\n"
+        "set style fill transparent solid 0.18 noborder\nset key top left font ',11'\n";
+  for (int p = 0; p < n; ++p) {
+    const std::string& joint = joints[static_cast<std::size_t>(p)];
+    std::ostringstream plot;
+    std::size_t strides = 0;
+    bool have_ref = false;
+    for (std::size_t v = 0; v < rows.size(); ++v) {
+      const CycleCurve* c = nullptr;
+      for (const auto& cc : rows[v]->cycles)
+        if (cc.joint == joint && cc.strides > 0) c = &cc;
+      if (!c) continue;
+      const auto file =
+          fm.data_path(tag + "_cyc" + std::to_string(p) + "_" + std::to_string(v) + ".dat");
+      std::ofstream out(file);
+      for (std::size_t i = 0; i < c->est_mean.size(); ++i)
+        out << i << ' ' << num(c->est_mean[i], 3) << ' ' << num(c->est_sd[i], 3) << ' '
+            << num(c->ref_mean[i], 3) << ' ' << num(c->ref_sd[i], 3) << '\n';
+      out.close();
+      const std::string f = "'" + file.string() + "'";
+      const char* colour = kPalette[v % (sizeof kPalette / sizeof *kPalette)];
+      if (!have_ref) {
+        have_ref = true;
+        strides = c->strides;
+        plot << f << " using 1:($4-$5):($4+$5) with filledcurves lc rgb '#777777' notitle, " << f
+             << " using 1:4 with lines lw 2.2 dt 2 lc rgb '#000000' title 'reference', ";
+      }
+      plot << f << " using 1:($2-$3):($2+$3) with filledcurves lc rgb '" << colour << "' notitle, "
+           << f << " using 1:2 with lines lw 1.8 lc rgb '" << colour << "' title '"
+           << gp_text(rows[v]->variant) << "', ";
+    }
+    std::string body = plot.str();
+    if (body.size() >= 2) body.erase(body.size() - 2);
+    gp << "set title '" << gp_text(joint) << " (" << strides << " strides)'\n"
+       << (p == 0 ? "set key\n" : "unset key\n") << "plot " << body << "\n";
+  }
+  gp << "unset multiplot\n";
+  return fm.render(width, height, gp.str());
+}
+
+// Bland-Altman plot per joint: difference estimate - reference against their mean, with the
+// bias and the limits of agreement (bias +- 1.96 SD).
+std::string bland_altman_figure(FigureMaker& fm, const TrialResult& r, const std::string& tag) {
+  std::vector<const BlandAltman*> panels;
+  for (const auto& b : r.bland_altman)
+    if (b.n > 1 && !b.mean.empty()) panels.push_back(&b);
+  if (panels.empty()) return {};
+  const int n = static_cast<int>(panels.size());
+  const int cols = std::min(3, n), prow = (n + cols - 1) / cols;
+  const int width = std::min(1300, 420 * cols + 40), height = 280 * prow + 80;
+  std::ostringstream gp;
+  gp << "set multiplot layout " << prow << "," << cols << " title '" << gp_text(r.variant)
+     << ": Bland-Altman of flexion (bias solid, limits of agreement dashed)'\n"
+        "set tics font ',11'\nset xlabel 'mean of est. and ref. (deg)' offset 0,0.5\n"
+        "set ylabel 'est. - ref. (deg)' offset 1.5,0\n";
+  for (int p = 0; p < n; ++p) {
+    const BlandAltman& b = *panels[static_cast<std::size_t>(p)];
+    const auto file = fm.data_path(tag + "_ba" + std::to_string(p) + ".dat");
+    std::ofstream out(file);
+    for (std::size_t i = 0; i < b.mean.size(); ++i)
+      out << num(b.mean[i], 3) << ' ' << num(b.diff[i], 3) << '\n';
+    out.close();
+    const double lo = b.bias - 1.96 * b.sd, hi = b.bias + 1.96 * b.sd;
+    gp << "set title '" << gp_text(b.joint) << ": bias " << num(b.bias, 2) << ", LoA " << num(lo, 2)
+       << " to " << num(hi, 2) << "'\n"
+       << "plot '" << file.string() << "' using 1:2 with points pt 7 ps 0.25 lc rgb '#1f5fa8' "
+       << "notitle, " << num(b.bias, 4) << " with lines lw 2 lc rgb '#000000' notitle, "
+       << num(lo, 4) << " with lines dt 2 lw 1.5 lc rgb '#c0392b' notitle, " << num(hi, 4)
+       << " with lines dt 2 lw 1.5 lc rgb '#c0392b' notitle\n";
+  }
+  gp << "unset multiplot\n";
+  return fm.render(width, height, gp.str());
+}
+
 struct FigureSet {
   std::string kind;     // stride | joint_box | orientation_box | orientation_trace
   std::string heading;  // section heading
 };
 
 const FigureSet kFigureKinds[] = {
-    {"stride", "Joint flexion over one stride at minutes 1, 5, 10, 15 (paper Figs 4, 6, 8)"},
+    {"stride",
+     "Joint flexion over one steady stride at minutes 1, 5, 10, 15 (paper Figs 4, 6, 8; heel "
+     "strike to heel strike of the right foot)"},
     {"joint_box", "Absolute flexion error per window (paper Figs 5, 7, 9)"},
+    {"bland_altman", "Bland-Altman plots of flexion per joint"},
     {"orientation_box", "Segment orientation error after removing one constant rotation"},
     {"orientation_trace", "Orientation error over time"},
 };
@@ -335,7 +444,7 @@ const FigureSet kFigureKinds[] = {
 std::string figure_html(const std::string& kind, const TrialResult& r, const std::string& svg,
                         int width_px) {
   return "<figure class=\"kf-figure\" data-kind=\"" + kind + "\" data-variant=\"" +
-         html_escape(r.variant) + "\" style=\"max-width:" + std::to_string(width_px + 10) +
+         html_escape(r.variant) + "\" style=\"width:" + std::to_string(width_px + 10) +
          "px\"><figcaption>" + html_escape(r.variant) + "</figcaption>" + svg + "</figure>\n";
 }
 
@@ -428,14 +537,18 @@ std::string recording_tables(const std::string& recording,
     }
     h << "</table>\n";
 
+    std::vector<std::string> wins;
+    for (const auto* r : rows)
+      if (r->error.empty() && wins.empty()) wins = windows_of(*r);
+    if (wins.empty()) wins.push_back("all");
     h << "<h3>Long-term reliability: median |error| per window and drift (flexion)</h3>\n"
-         "<table><tr><th>variant</th><th>joint</th><th>1 MIN</th><th>5 MIN</th><th>10 MIN</th>"
-         "<th>15 MIN</th><th>ALL</th><th>RMSE</th><th>drift (deg/min)</th>"
-         "<th>add / rot median</th></tr>\n";
+         "<table><tr><th>variant</th><th>joint</th>";
+    for (const auto& w : wins) h << "<th>" << html_escape(window_title(w)) << "</th>";
+    h << "<th>RMSE</th><th>drift (deg/min)</th><th>add / rot median</th></tr>\n";
     for (const auto* r : rows)
       for (const auto& j : r->joints) {
         h << "<tr><td>" << html_escape(r->variant) << "</td><td>" << html_escape(j) << "</td>";
-        for (const char* w : {"min1", "min5", "min10", "min15", "all"}) {
+        for (const std::string& w : wins) {
           const MetricRow* m = find_row(*r, j, "flex", w);
           h << "<td>" << (m ? cell(m->score.abs_error.median, 2) : "–") << "</td>";
         }
@@ -484,6 +597,56 @@ std::string recording_tables(const std::string& recording,
   return h.str();
 }
 
+// Gait parameters from the insoles, per-stride ROM / peak-timing errors, plausibility warnings.
+std::string gait_tables(const std::vector<const TrialResult*>& rows) {
+  std::ostringstream h;
+  const TrialResult* first = nullptr;
+  for (const auto* r : rows)
+    if (r->error.empty()) {
+      first = r;
+      break;
+    }
+  if (!first) return {};
+  const auto& g = first->gait;
+  if (!first->feet.empty()) {
+    h << "<h3>Gait parameters (insoles; steady strides after " << cell(first->score_from_s, 1)
+      << " s)</h3>\n<table><tr><th>strides</th><th>stride time (s)</th><th>cadence "
+         "(steps/min)</th>";
+    for (const auto& f : first->feet) h << "<th>stance " << html_escape(f.segment) << " (%)</th>";
+    h << "<th>double support (%)</th></tr>\n<tr><td>" << g.strides << "</td><td>"
+      << cell(g.stride_time_s, 3) << " ± " << cell(g.stride_time_sd_s, 3) << "</td><td>"
+      << cell(g.cadence_steps_min, 1) << "</td>";
+    for (std::size_t f = 0; f < first->feet.size(); ++f)
+      h << "<td>" << cell(f < g.stance_pct.size() ? g.stance_pct[f] : kNaN, 1) << "</td>";
+    h << "<td>" << cell(g.double_support_pct, 1) << "</td></tr>\n</table>\n";
+  }
+  bool any = false;
+  for (const auto* r : rows)
+    for (const auto& s : r->stride_errors) any = any || s.strides > 0;
+  if (any) {
+    h << "<h3>Range of motion and peak timing of flexion per stride (estimate − reference, mean ± "
+         "SD over the steady strides)</h3>\n<table><tr><th>variant</th><th>joint</th>"
+         "<th>strides</th><th>ROM ref (deg)</th><th>ROM error (deg)</th>"
+         "<th>peak timing error (% cycle)</th></tr>\n";
+    for (const auto* r : rows)
+      for (const auto& s : r->stride_errors) {
+        if (s.strides == 0) continue;
+        h << "<tr><td>" << html_escape(r->variant) << "</td><td>" << html_escape(s.joint)
+          << "</td><td>" << s.strides << "</td><td>" << cell(s.rom_ref_mean, 1) << "</td><td>"
+          << cell(s.rom_err_mean, 2) << " ± " << cell(s.rom_err_sd, 2) << "</td><td>"
+          << cell(s.peak_err_mean, 1) << " ± " << cell(s.peak_err_sd, 1) << "</td></tr>\n";
+      }
+    h << "</table>\n";
+  }
+  for (const auto* r : rows) {
+    if (r->warnings.empty()) continue;
+    h << "<h3>Plausibility warnings: " << html_escape(r->variant) << "</h3>\n<ul>\n";
+    for (const auto& w : r->warnings) h << "<li class=\"warn\">" << html_escape(w) << "</li>\n";
+    h << "</ul>\n";
+  }
+  return h.str();
+}
+
 const char* kStyle = R"(
 body{font-family:sans-serif;margin:1.2em;color:#222;max-width:1800px}
 h1{font-size:1.5em}h2{font-size:1.25em;border-bottom:2px solid #1f5fa8;margin-top:2em}
@@ -493,8 +656,9 @@ th,td{border:1px solid #ccc;padding:2px 7px;text-align:right}
 th{background:#f0f3f8}td:first-child,th:first-child{text-align:left}
 .paper{background:#fff6e0}.error{color:#b00;text-align:left}
 .variants{display:flex;flex-wrap:wrap;gap:12px;align-items:flex-start}
-.kf-figure{margin:0;border:1px solid #ddd;padding:4px;flex:1 1 300px}
+.kf-figure{margin:0;border:1px solid #ddd;padding:4px;flex:0 1 auto;max-width:100%;box-sizing:border-box}
 .kf-figure figcaption{font-weight:bold;font-size:.9em}
+.warn{color:#8a4b00;background:#fff3e0;padding:2px 6px;font-size:.9em}
 .kf-figure svg{width:100%;height:auto;display:block}
 .note{color:#555;font-size:.85em}
 )";
@@ -567,7 +731,23 @@ ReportSummary write_html_report(const std::filesystem::path& path,
     if (cond != PaperCondition::kNone)
       body << "<p>Paper condition: <b>" << to_string(cond)
            << "</b> (its numbers in the shaded columns).</p>\n";
-    body << recording_tables(recording, rows);
+    body << recording_tables(recording, rows) << gait_tables(rows);
+    {
+      std::vector<const TrialResult*> ok;
+      for (const auto* r : rows)
+        if (r->error.empty()) ok.push_back(r);
+      std::string tag = "c";
+      tag += std::to_string(trial_index);
+      const std::string svg = ok.empty() ? std::string() : gait_cycle_figure(fm, ok, tag);
+      if (!svg.empty()) {
+        body << "<h3>Joint flexion normalised to % gait cycle, every variant on one axis</h3>\n"
+                "<div class=\"variants\">\n<figure class=\"kf-figure\" data-kind=\"gait_cycle\" "
+                "data-variant=\"all\" style=\"width:"
+             << fm.last_width() + 10 << "px\"><figcaption>all variants</figcaption>" << svg
+             << "</figure>\n</div>\n";
+        ++summary.figures;
+      }
+    }
     for (const FigureSet& kind : kFigureKinds) {
       std::ostringstream figs;
       for (const auto* r : rows) {
@@ -581,6 +761,8 @@ ReportSummary write_html_report(const std::filesystem::path& path,
           svg = stride_figure(fm, *r, tag);
         else if (kind.kind == "joint_box" && !r->joints.empty())
           svg = joint_box_figure(fm, *r, tag);
+        else if (kind.kind == "bland_altman" && !r->bland_altman.empty())
+          svg = bland_altman_figure(fm, *r, tag);
         else if (kind.kind == "orientation_box" && !r->segments_scored.empty())
           svg = orientation_box_figure(fm, *r, tag);
         else if (kind.kind == "orientation_trace" && !r->orientation.empty())

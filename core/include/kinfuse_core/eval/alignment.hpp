@@ -26,6 +26,21 @@ struct WorldAlignment {
   std::size_t samples = 0;       ///< number of sample pairs used
 };
 
+/// The quaternion average of pairs added one at a time (the 4x4 sum M of the file comment):
+/// streaming, fixed memory; result() equals estimate_world_alignment() on the same pairs.
+class WorldAlignmentAccumulator {
+ public:
+  /// Adds one pair (skipped unless both are valid_quat()).
+  void add(const Quat& q_ref, const Quat& q_est);
+  std::size_t samples() const { return used_; }
+  /// The average; throws DataError (mentioning `skip_seconds`) if no pair was added.
+  WorldAlignment result(double skip_seconds = 0.0) const;
+
+ private:
+  Eigen::Matrix4d m_ = Eigen::Matrix4d::Zero();
+  std::size_t used_ = 0;
+};
+
 /// Estimates q_WE from pairs (q_ref, q_est) at times t_s, skipping pairs where either is not
 /// valid_quat() and samples earlier than t_s[0] + skip_seconds (e.g. the filter's settling).
 /// Throws DataError if no pair is usable. All spans have one length.

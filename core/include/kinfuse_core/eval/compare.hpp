@@ -18,6 +18,7 @@
 
 #include "kinfuse_core/chain.hpp"
 #include "kinfuse_core/eval/metrics.hpp"
+#include "kinfuse_core/events.hpp"
 
 namespace kinfuse::core::eval {
 
@@ -51,13 +52,16 @@ struct MetricRow {
   std::string recording, variant;
   std::string target;  ///< joint name (r_knee) or segment name (r_shank)
   std::string axis;    ///< flex | add | rot for joints; "orientation" for segments
-  std::string window;  ///< min1 | min5 | min10 | min15 | all
+  std::string window;  ///< min1 ... minN (window_label()) | all
   WindowScore score;   ///< absolute-error box stats, RMSE, r, drift (deg, deg/min)
 };
 
-/// The flexion trajectories of one stride, for the report (paper Figs 4, 6, 8).
+/// The flexion trajectories of one stride, for the report (paper Figs 4, 6, 8): a steady
+/// stride (events::strides_of) of the right foot (else the first foot) from the start of the
+/// minute on; without insoles 2.5 s well past the start-up.
 struct StrideExcerpt {
   std::string slot;                      ///< "min1", "min5", "min10", "min15"
+  bool from_events = false;              ///< heel strike to heel strike (else a time excerpt)
   std::vector<double> t;                 ///< s, from the recording
   std::vector<std::uint8_t> right_root;  ///< 1 where the root is a right-side segment (RL)
   /// Per joint in JointTrack order: estimated and reference flexion, degrees.
@@ -72,6 +76,37 @@ struct OrientationTrace {
   std::size_t alignment_samples = 0;
 };
 
+/// Mean and SD over the steady strides of one joint's flexion, normalised to % gait cycle
+/// (heel strike to heel strike of the joint's own side; 101 points, 0 to 100 %).
+struct CycleCurve {
+  std::string joint;
+  std::size_t strides = 0;
+  std::vector<double> est_mean, est_sd, ref_mean, ref_sd;  ///< degrees, 101 each
+};
+
+/// Per-stride errors of one joint's flexion over the steady strides: range of motion (max - min
+/// within the stride) and timing of the peak flexion (% gait cycle), estimate - reference.
+struct StrideErrors {
+  std::string joint;
+  std::size_t strides = 0;
+  double rom_ref_mean = 0.0;   ///< deg
+  double rom_est_mean = 0.0;   ///< deg
+  double rom_err_mean = 0.0;   ///< deg, mean of ROM_est - ROM_ref
+  double rom_err_sd = 0.0;     ///< deg
+  double peak_err_mean = 0.0;  ///< % gait cycle, mean of t_peak,est - t_peak,ref (wrapped +-50)
+  double peak_err_sd = 0.0;    ///< % gait cycle
+};
+
+/// Bland-Altman statistics of one joint's flexion over the scored samples: x = (est + ref) / 2,
+/// y = est - ref; bias = mean y, limits of agreement bias +- 1.96 SD. The points are a
+/// decimated subset (at most 4096, evenly spaced in time) for the plot.
+struct BlandAltman {
+  std::string joint;
+  std::size_t n = 0;
+  double bias = 0.0, sd = 0.0;  ///< deg
+  std::vector<double> mean, diff;
+};
+
 /// What one recording x variant job produced.
 struct TrialResult {
   std::string recording, variant;
@@ -83,6 +118,15 @@ struct TrialResult {
   std::vector<MetricRow> metrics;            ///< every window of every target and axis
   std::vector<StrideExcerpt> strides;
   std::vector<OrientationTrace> orientation;
+  std::vector<std::string> windows;         ///< window labels in order (without "all")
+  double score_from_s = 0.0;                ///< first scored time (first sample + skip)
+  std::vector<events::FootSource> feet;     ///< feet with insoles
+  std::vector<events::GaitEvent> events;    ///< gait events of the recording
+  events::GaitParameters gait;              ///< over the steady strides after score_from_s
+  std::vector<CycleCurve> cycles;           ///< per scored joint (report order)
+  std::vector<StrideErrors> stride_errors;  ///< per scored joint
+  std::vector<BlandAltman> bland_altman;    ///< per scored joint
+  std::vector<std::string> warnings;        ///< plausibility warnings (plausibility.hpp)
 };
 
 /// Options of run_compare().
@@ -91,6 +135,12 @@ struct CompareOptions {
   /// Seconds at the start of a trial left out when estimating the constant world rotation
   /// (the filters' settling after start-up); the errors are still scored from t = 0.
   double alignment_skip_s = 2.0;
+  /// Seconds at the start of a trial left out of every score (--score-skip; the windows then
+  /// count from the first sample + this). 0 = score from the first sample, as the paper.
+  double score_skip_s = 0.0;
+  /// Length of the error windows, s (--window; default one minute as the paper's 1, 5, 10, 15
+  /// MIN boxes). Every window of the trial is scored (window_label()).
+  double window_s = 60.0;
   /// Called once per finished job (from the worker thread, serialised by a mutex).
   std::function<void(const TrialResult&)> on_done;
 };
@@ -112,6 +162,11 @@ int joint_order_rank(std::string_view joint);
 /// Writes the tidy metrics CSV: recording, variant, target, axis, window, n, median, q1, q3,
 /// whisker_lo, whisker_hi, rmse, r, drift_deg_per_min (atomic: temporary file, then rename).
 void write_metrics_csv(const std::filesystem::path& path, const std::vector<TrialResult>& results);
+
+/// Writes `<dir>/<recording>_events.csv` (events::write_events_csv) for every recording with
+/// gait events (from its first successful job); returns the files written.
+std::vector<std::filesystem::path> write_events_csvs(const std::filesystem::path& dir,
+                                                     const std::vector<TrialResult>& results);
 
 /// Writes the cost CSV: recording, variant, samples, duration_s, wall_s, step_us_per_sample,
 /// realtime_factor, root_switches, no_load_samples, error.

@@ -1,0 +1,214 @@
+// One compare job in process on simulated walks (recordings made by `kinfuse simulate`): the
+// gait-lab outputs (events, % gait cycle curves, ROM / peak errors, Bland-Altman, windows,
+// --score-skip, the steady "one stride"), the plausibility check on three deliberate mistakes
+// (issue 16 item 8), and the single right leg of issue 16 item 10.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "kinfuse_core/eval/compare.hpp"
+
+namespace kinfuse::core::eval {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kExe = KINFUSE_EXE;
+const fs::path kSource = KINFUSE_SOURCE_DIR;
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::ostringstream os;
+  os << in.rdbuf();
+  return os.str();
+}
+
+void write(const fs::path& p, const std::string& text) {
+  std::ofstream out(p);
+  out << text;
+}
+
+bool has_warning(const TrialResult& r, const std::string& a, const std::string& b) {
+  for (const auto& w : r.warnings)
+    if (w.find(a) != std::string::npos && w.find(b) != std::string::npos) return true;
+  return false;
+}
+
+std::string all_warnings(const TrialResult& r) {
+  std::string s;
+  for (const auto& w : r.warnings) s += "\n  " + w;
+  return s;
+}
+
+const MetricRow* row(const TrialResult& r, const std::string& target, const std::string& axis,
+                     const std::string& window) {
+  for (const auto& m : r.metrics)
+    if (m.target == target && m.axis == axis && m.window == window) return &m;
+  return nullptr;
+}
+
+// The simulated recordings, made once for all tests of this file.
+class SimulatedWalk : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new fs::path(fs::temp_directory_path() /
+                        ("kinfuse-compare-trial-" + std::to_string(::getpid())));
+    fs::create_directories(*dir_);
+    const std::string cmd = kExe + " simulate --minutes 3 --seed 4 --trial treadmill_4kmh_s4 " +
+                            "--quiet --out " + (*dir_ / "sim").string() + " > /dev/null 2>&1";
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    // The same recording with a description of the right leg only (a description may only
+    // name segments the topology has): a symlink beside a trimmed description.
+    const fs::path leg = *dir_ / "leg";
+    fs::create_directories(leg);
+    fs::create_symlink(*dir_ / "sim" / "treadmill_4kmh_s4.csv", leg / "treadmill_4kmh_s4.csv");
+    std::istringstream in(slurp(*dir_ / "sim" / "treadmill_4kmh_s4_description.yaml"));
+    std::string line, out;
+    bool keep = true;
+    while (std::getline(in, line)) {
+      if (line.size() > 2 && line[0] == ' ' && line[1] == ' ' && line[2] != ' ')
+        keep = line.rfind("  r_", 0) == 0;  // a segment entry: keep the right leg's
+      if (keep) out += line + "\n";
+    }
+    write(leg / "treadmill_4kmh_s4_description.yaml", out);
+  }
+  static void TearDownTestSuite() {
+    fs::remove_all(*dir_);
+    delete dir_;
+  }
+  static fs::path recording() { return *dir_ / "sim" / "treadmill_4kmh_s4.csv"; }
+  static fs::path leg_recording() { return *dir_ / "leg" / "treadmill_4kmh_s4.csv"; }
+  static fs::path dir() { return *dir_; }
+  static TrialResult run(const std::string& variant_text, const fs::path& rec,
+                         CompareOptions opts = {}) {
+    return run_trial(parse_variant(variant_text), parse_recording(rec.string()), opts);
+  }
+  static std::string config(const char* name) { return (kSource / "configs" / name).string(); }
+
+ private:
+  static fs::path* dir_;
+};
+fs::path* SimulatedWalk::dir_ = nullptr;
+
+TEST_F(SimulatedWalk, ThreeMinuteTrialHasThreeWindowsEventsCyclesAndBlandAltman) {
+  const TrialResult r = run("ekf=" + config("lower_body_7.yaml"), recording());
+  ASSERT_TRUE(r.error.empty()) << r.error;
+  EXPECT_EQ(r.windows, (std::vector<std::string>{"min1", "min2", "min3"}));
+  ASSERT_NE(row(r, "r_knee", "flex", "min3"), nullptr);
+  EXPECT_EQ(row(r, "r_knee", "flex", "min4"), nullptr);
+  // Events: two feet, heel strikes and toe-offs of a 4 km/h walk (stride about 1.2 s, stance
+  // 60 %, double support 2 x 10 %: docs/simulator.md).
+  ASSERT_EQ(r.feet.size(), 2u);
+  EXPECT_GT(r.events.size(), 4u * 140u);
+  EXPECT_GT(r.gait.strides, 250u);
+  EXPECT_NEAR(r.gait.stride_time_s, 1.20, 0.05);
+  EXPECT_NEAR(r.gait.cadence_steps_min, 100.0, 4.0);
+  // The simulator's stance is 60 % from the first to the last non-zero force; the 5 % / 2 % of
+  // body weight thresholds detect heel strike a little late and toe-off a little early, which
+  // shortens stance by under 3 % of the cycle and each double support by as much.
+  EXPECT_GT(r.gait.stance_pct[0], 57.0);
+  EXPECT_LT(r.gait.stance_pct[0], 60.0);
+  EXPECT_GT(r.gait.stance_pct[1], 57.0);
+  EXPECT_LT(r.gait.stance_pct[1], 60.0);
+  EXPECT_GT(r.gait.double_support_pct, 14.0);
+  EXPECT_LT(r.gait.double_support_pct, 20.0);
+  // % gait cycle: the right knee's reference peaks in swing at 50-75 deg around 70-75 % of the
+  // cycle; the estimate's mean curve follows it within 3 deg everywhere.
+  const CycleCurve* knee = nullptr;
+  for (const auto& c : r.cycles)
+    if (c.joint == "r_knee") knee = &c;
+  ASSERT_NE(knee, nullptr);
+  EXPECT_GT(knee->strides, 120u);
+  std::size_t peak = 0;
+  double worst = 0.0;
+  for (std::size_t i = 0; i < 101; ++i) {
+    if (knee->ref_mean[i] > knee->ref_mean[peak]) peak = i;
+    worst = std::max(worst, std::abs(knee->est_mean[i] - knee->ref_mean[i]));
+    EXPECT_GE(knee->ref_sd[i], 0.0);
+    EXPECT_LT(knee->ref_sd[i], 6.0);
+  }
+  EXPECT_GT(knee->ref_mean[peak], 50.0);
+  EXPECT_LT(knee->ref_mean[peak], 75.0);
+  EXPECT_GE(peak, 65u);
+  EXPECT_LE(peak, 80u);
+  EXPECT_LT(worst, 3.0);
+  for (const auto& s : r.stride_errors) {
+    EXPECT_GT(s.strides, 120u) << s.joint;
+    EXPECT_LT(std::abs(s.rom_err_mean), 3.0) << s.joint;
+    EXPECT_LT(std::abs(s.peak_err_mean), 3.0) << s.joint;
+  }
+  for (const auto& b : r.bland_altman) {
+    EXPECT_GT(b.n, 17000u) << b.joint;
+    EXPECT_LT(std::abs(b.bias), 3.0) << b.joint;
+    EXPECT_GT(b.sd, 0.0) << b.joint;
+    EXPECT_LE(b.mean.size(), 4096u);
+    EXPECT_GT(b.mean.size(), 2000u);
+  }
+  // The one-stride panel: a steady stride, heel strike to heel strike, not the gait start
+  // (3 s standing, 2 s ramp: the first steady stride starts after 5 s).
+  ASSERT_FALSE(r.strides.empty());
+  EXPECT_TRUE(r.strides.front().from_events);
+  EXPECT_GT(r.strides.front().t.front(), 6.0);
+  EXPECT_NEAR(r.strides.front().t.back() - r.strides.front().t.front(), 1.2, 0.15);
+  // A correct configuration draws no plausibility warning.
+  EXPECT_TRUE(r.warnings.empty()) << all_warnings(r);
+}
+
+TEST_F(SimulatedWalk, ScoreSkipLeavesTheStartOutAndWindowsFollowTheirLength) {
+  CompareOptions o;
+  o.score_skip_s = 20.0;
+  o.window_s = 30.0;
+  const TrialResult r = run("ekf=" + config("lower_body_7.yaml"), recording(), o);
+  ASSERT_TRUE(r.error.empty()) << r.error;
+  // 160 s scored: 0-30 ... 150-180 s (the last one has 10 s < half a window: dropped).
+  EXPECT_EQ(r.windows.size(), 5u);
+  EXPECT_EQ(r.windows.front(), "0-30s");
+  const MetricRow* all = row(r, "r_knee", "flex", "all");
+  ASSERT_NE(all, nullptr);
+  EXPECT_EQ(all->score.abs_error.n, 16001u);
+  EXPECT_NEAR(r.score_from_s, 20.0, 0.011);
+}
+
+TEST_F(SimulatedWalk, PlausibilityNamesASwappedKneeAPresetOfTheOtherSideAndAFootWithoutInsole) {
+  // 1. Proximal and distal swapped on the right knee.
+  std::string yaml = slurp(config("lower_body_7.yaml"));
+  const std::string good = "{name: r_knee, proximal: r_thigh, distal: r_shank";
+  const auto at = yaml.find(good);
+  ASSERT_NE(at, std::string::npos);
+  yaml.replace(at, good.size(), "{name: r_knee, proximal: r_shank, distal: r_thigh");
+  write(dir() / "swapped.yaml", yaml);
+  const TrialResult swapped = run("swapped=" + (dir() / "swapped.yaml").string(), recording());
+  ASSERT_TRUE(swapped.error.empty()) << swapped.error;
+  EXPECT_TRUE(has_warning(swapped, "r_knee", "look swapped")) << all_warnings(swapped);
+  EXPECT_TRUE(has_warning(swapped, "r_knee: flexion in gait", "inverted")) << all_warnings(swapped);
+  EXPECT_TRUE(has_warning(swapped, "r_knee", "anti-correlates")) << all_warnings(swapped);
+  const MetricRow* knee = row(swapped, "r_knee", "flex", "all");
+  ASSERT_NE(knee, nullptr);
+  EXPECT_LT(knee->score.r, -0.99);
+  EXPECT_FALSE(has_warning(swapped, "l_knee", "")) << all_warnings(swapped);
+
+  // 2. A right-knee preset on the left knee.
+  const TrialResult preset = run(
+      "preset=" + config("lower_body_7.yaml") + ",joints.l_knee.angles=knee_right", recording());
+  ASSERT_TRUE(preset.error.empty()) << preset.error;
+  EXPECT_TRUE(has_warning(preset, "l_knee", "is for the right side")) << all_warnings(preset);
+  EXPECT_FALSE(has_warning(preset, "r_knee", "")) << all_warnings(preset);
+
+  // 3. A root foot with no insole under `fixed` (the right leg, its insole dropped).
+  const TrialResult no_insole =
+      run("leg=" + config("right_leg.yaml") + ",r_foot.insole=", leg_recording());
+  ASSERT_TRUE(no_insole.error.empty()) << no_insole.error;
+  EXPECT_TRUE(has_warning(no_insole, "r_foot", "no insole under the 'fixed' policy"))
+      << all_warnings(no_insole);
+  EXPECT_TRUE(no_insole.events.empty());
+}
+
+}  // namespace
+}  // namespace kinfuse::core::eval
