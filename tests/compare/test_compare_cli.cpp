@@ -121,13 +121,43 @@ TEST_F(CompareCli, TwoVariantsOnTwoSimulatedRecordingsWriteTidyCsvAndReport) {
       ASSERT_NE(find(rows, rec, var, "hat", "orientation", "all"), nullptr);
     }
   const std::string html = slurp(out / "report.html");
-  // Per run: stride, joint box, orientation box, orientation trace.
-  EXPECT_EQ(count_of(html, "<figure class=\"kf-figure\""), 4u * 4u);
-  EXPECT_EQ(count_of(html, "<svg"), 4u * 4u);
+  // Per run: stride, joint box, Bland-Altman, orientation box, orientation trace; per recording
+  // one gait-cycle figure with both variants.
+  EXPECT_EQ(count_of(html, "<figure class=\"kf-figure\""), 4u * 5u + 2u);
+  EXPECT_EQ(count_of(html, "<svg"), 4u * 5u + 2u);
+  EXPECT_EQ(count_of(html, "data-kind=\"gait_cycle\""), 2u);
+  // The gait events of each recording, beside the metrics.
+  for (const char* rec : {"treadmill_4kmh_s1", "stairs_loop_s2"}) {
+    const std::string ev = slurp(out / (std::string(rec) + "_events.csv"));
+    EXPECT_EQ(ev.rfind("t_s,foot,insole,side,event\n", 0), 0u) << rec;
+    EXPECT_GT(count_of(ev, ",r_foot,r_insole,right,heel_strike"), 15u) << rec;
+    EXPECT_GT(count_of(ev, ",l_foot,l_insole,left,toe_off"), 15u) << rec;
+  }
   EXPECT_NE(html.find("treadmill 4 km/h"), std::string::npos);
   EXPECT_NE(html.find("stairs loop"), std::string::npos);
   const std::string cost = slurp(out / "cost.csv");
   EXPECT_EQ(count_of(cost, "\n"), 5u);  // header + 4 runs
+}
+
+// `kinfuse run` writes PREFIX_events.csv and prints the plausibility warnings by name.
+TEST_F(CompareCli, RunWritesEventsAndWarnsAboutAPresetOfTheOtherSide) {
+  const fs::path sim = dir_ / "sim";
+  ASSERT_EQ(
+      run(kExe + " simulate --minutes 0.4 --seed 5 --trial walk --quiet --out " + sim.string()), 0);
+  const std::string config = (kSource / "configs" / "lower_body_7.yaml").string();
+  const fs::path err = dir_ / "stderr.txt";
+  const std::string base = kExe + " run -q --config " + config + " --recording " +
+                           (sim / "walk.csv").string() + " --out " + (dir_ / "est").string();
+  ASSERT_EQ(std::system((base + " 2> " + err.string()).c_str()), 0);
+  EXPECT_EQ(slurp(err), "");  // a correct configuration: no warning
+  const std::string ev = slurp(dir_ / "est_events.csv");
+  EXPECT_GT(count_of(ev, "heel_strike"), 30u);
+  EXPECT_GT(count_of(ev, "toe_off"), 30u);
+  ASSERT_EQ(
+      std::system((base + " --set joints.l_knee.angles=knee_right 2> " + err.string()).c_str()), 0);
+  const std::string warn = slurp(err);
+  EXPECT_NE(warn.find("warning: l_knee"), std::string::npos) << warn;
+  EXPECT_NE(warn.find("is for the right side"), std::string::npos) << warn;
 }
 
 TEST_F(CompareCli, SingleImuRealRecordingScoresOrientationAfterConstantRotation) {
