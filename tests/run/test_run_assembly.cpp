@@ -252,8 +252,11 @@ TEST_F(RunAssembly, ChangingThePolicyOnTheCommandLineDropsTheOldPolicysParameter
   RunInputs in = inputs(leg("{policy: toe_off, params: {initial_root: foot}}"), rec);
   in.overrides = {"switching.policy=fixed"};
   const std::string msg = message_of<ParameterError>([&] { assemble_run(in); });
-  EXPECT_LACKS(msg, "initial_root");  // the old policy's parameter is not fixed's problem
-  EXPECT_HAS(msg, "'root'");          // fixed's own required parameter is
+  const std::string error = msg.substr(0, msg.find('\n'));
+  EXPECT_LACKS(error, "initial_root");  // the old policy's parameter is not fixed's problem
+  EXPECT_HAS(error, "'root'");          // fixed's own required parameter is
+  EXPECT_HAS(msg, "note: ");            // and the note says why it is missing
+  EXPECT_HAS(msg, "(initial_root) are dropped");
   in.overrides = {"switching.policy=fixed", "switching.params={root: foot}"};
   const AssembledRun run = assemble_run(in);
   EXPECT_TRUE(has_note(run, "initial_root"));

@@ -23,6 +23,13 @@ void add_note(std::vector<std::string>& notes, const std::string& note) {
   if (!contains(notes, note)) notes.push_back(note);
 }
 
+/// The notes, appended to an error message.
+std::string with_notes(const std::vector<std::string>& notes) {
+  std::string out;
+  for (const auto& n : notes) out += "\n  note: " + n;
+  return out;
+}
+
 void apply_chosen(Topology& t, const ChosenDescription& d) {
   switch (d.source) {
     case DescriptionSource::kExplicit:
@@ -251,17 +258,27 @@ AssembledRun assemble_run(const RunInputs& in) {
   apply_chosen(t, run.description);
   for (const std::string& text : in.overrides) apply_override(t, parse_override(text));
   apply_driver_inputs(t, in);
-  map_single_imu(t, layout, in.recording, run.notes);
-  check_topology(t);
-  report_hidden_typos(t, file, layout, in.recording, run.notes);
-  check_plugin_names(t, *run.loader);
-  drop_foreign_model_params(t, file, *run.loader, run.notes);
-  for (const auto& note : t.notes) add_note(run.notes, note);
-  run.topology = std::move(t);
-  if (in.build_chain) {
-    const std::string& name = in.recording_name.empty() ? in.recording : in.recording_name;
-    run.chain = std::make_unique<Chain>(run.topology, layout, *run.loader,
-                                        name.empty() ? "recording" : name);
+  // From here on an error carries the notes gathered so far (a dropped parameter explains a
+  // missing one: `--set switching.policy=fixed` then lacks fixed's `root`).
+  try {
+    map_single_imu(t, layout, in.recording, run.notes);
+    for (const auto& note : t.notes) add_note(run.notes, note);
+    check_topology(t);
+    report_hidden_typos(t, file, layout, in.recording, run.notes);
+    check_plugin_names(t, *run.loader);
+    drop_foreign_model_params(t, file, *run.loader, run.notes);
+    run.topology = std::move(t);
+    if (in.build_chain) {
+      const std::string& name = in.recording_name.empty() ? in.recording : in.recording_name;
+      run.chain = std::make_unique<Chain>(run.topology, layout, *run.loader,
+                                          name.empty() ? "recording" : name);
+    }
+  } catch (const ParameterError& e) {
+    if (run.notes.empty()) throw;
+    throw ParameterError(e.key(), e.what() + with_notes(run.notes));
+  } catch (const DataError& e) {
+    if (run.notes.empty()) throw;
+    throw DataError(e.what() + with_notes(run.notes));
   }
   return run;
 }
