@@ -15,3 +15,18 @@ foreach(t IN ITEMS kinfuse_filters kinfuse_segments kinfuse_switching kinfuse_cs
 endforeach()
 kinfuse_warnings(test_run_assembly)
 gtest_discover_tests(test_run_assembly DISCOVERY_TIMEOUT 60)
+
+# The command line reaches the driver: --driver-param is validated by and handed to the csv
+# driver (a time column that is not there is its error), and a one-IMU recording needs no --set.
+add_test(NAME run_cli_driver_param_reaches_the_driver
+  COMMAND kinfuse run --config ${PROJECT_SOURCE_DIR}/configs/single_segment.yaml
+          --recording ${KINFUSE_SHARED_DIR}/data/repoimu/tstick_test02_trial1.csv
+          --out ${CMAKE_CURRENT_BINARY_DIR}/cli/never --driver csv --driver-param time_column=nope)
+set_tests_properties(run_cli_driver_param_reaches_the_driver PROPERTIES
+  PASS_REGULAR_EXPRESSION "no time column 'nope'")
+add_test(NAME run_cli_single_imu_feeds_the_single_segment
+  COMMAND kinfuse run --config ${PROJECT_SOURCE_DIR}/configs/single_segment.yaml
+          --recording ${KINFUSE_SHARED_DIR}/data/repoimu/tstick_test02_trial1.csv
+          --out ${CMAKE_CURRENT_BINARY_DIR}/cli/tstick)
+set_tests_properties(run_cli_single_imu_feeds_the_single_segment PROPERTIES
+  PASS_REGULAR_EXPRESSION "only IMU source.*'stick'.*8993 samples")

@@ -71,9 +71,10 @@ int cmd_run(int argc, char** argv) {
       "recording,r", po::value(&recording)->value_name("FILE"), "recording to run")(
       "out,o", po::value(&out)->value_name("PREFIX"), "output prefix (directories are created)")(
       "description,d", po::value(&description)->value_name("FILE"),
-      "recording description (default: <trial>_description.yaml next to the recording)")(
-      "set,s", po::value(&overrides)->value_name("KEY=VALUE")->composing(),
-      "override a configuration value (see below)")(
+      "recording description; replaces <trial>_description.yaml next to the recording (used "
+      "when this is not given)")("set,s",
+                                 po::value(&overrides)->value_name("KEY=VALUE")->composing(),
+                                 "override a configuration value (see below)")(
       "driver", po::value(&driver_name)->value_name("NAME"),
       "SensorDriver plugin reading the recording (default: the description's or topology's "
       "driver:, else csv)")(
