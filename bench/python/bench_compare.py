@@ -99,8 +99,6 @@ def main():
         cli_args += ["--variant", ",".join([f"{name}={cfg}", *sets])]
     for r in sweep:
         cli_args += ["--recording", str(r)]
-    t_cli, _ = median_time(lambda: subprocess.run(cli_args, check=True, capture_output=True),
-                           args.repeat)
     variants = {name: (cfg, sets) for name, (cfg, sets) in VARIANTS.items()}
     t0 = time.perf_counter()
     cluster = LocalCluster(n_workers=2, processes=True, threads_per_worker=1, host="127.0.0.1",
@@ -108,15 +106,46 @@ def main():
     client = Client(cluster)
     t_start = time.perf_counter() - t0
     client.run(lambda: __import__("kinfuse") and None)  # workers import the package once
-    t_dask, _ = median_time(lambda: kinfuse.compare(variants, sweep, client=client),
-                            args.repeat)
-    t_threads, _ = median_time(lambda: kinfuse.compare(variants, sweep, jobs=2), args.repeat)
+
+    def cluster_cpu():  # user + system seconds of the workers and of this process (which
+        # holds the LocalCluster's scheduler)
+        workers = sum(sum(t[:2]) for t in client.run(os.times).values())
+        return workers + sum(os.times()[:2])
+
+    def run_cli():
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        subprocess.run(cli_args, check=True, capture_output=True)
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        return after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime
+
+    def run_dask():
+        before = cluster_cpu()
+        kinfuse.compare(variants, sweep, client=client)
+        return cluster_cpu() - before
+
+    def run_threads():
+        before = sum(os.times()[:2])
+        kinfuse.compare(variants, sweep, jobs=2)
+        return sum(os.times()[:2]) - before
+
+    # Interleaved (CLI, cluster, threads, CLI, ...), so that a change of the machine's load
+    # does not favour one of them; wall time and CPU time (user + system) of each.
+    wall = {"cli": [], "dask": [], "threads": []}
+    cpu = {"cli": [], "dask": [], "threads": []}
+    for _ in range(args.repeat):
+        for key, fn in (("cli", run_cli), ("dask", run_dask), ("threads", run_threads)):
+            t0 = time.perf_counter()
+            cpu[key].append(fn())
+            wall[key].append(time.perf_counter() - t0)
+    t_cli, t_dask, t_threads = (statistics.median(wall[k]) for k in ("cli", "dask", "threads"))
+    c_cli, c_dask, c_threads = (statistics.median(cpu[k]) for k in ("cli", "dask", "threads"))
     jobs = len(sweep) * len(VARIANTS)
-    note("sweep 4 rec x 6 var: CLI compare --jobs 2", f"{t_cli:.2f} s", "1.00", "")
+    note("sweep 4 rec x 6 var: CLI compare --jobs 2", f"{t_cli:.2f} s", "1.00",
+         f"(CPU {c_cli:.1f} s)")
     note("  kinfuse.compare, LocalCluster 2 procs", f"{t_dask:.2f} s", f"{t_dask / t_cli:.2f}",
-         "<= 1.3")
+         f"<= 1.3 (CPU {c_dask:.1f} s, {c_dask / c_cli:.2f}x)")
     note("  kinfuse.compare, threads (jobs=2)", f"{t_threads:.2f} s",
-         f"{t_threads / t_cli:.2f}", "")
+         f"{t_threads / t_cli:.2f}", f"(CPU {c_threads:.1f} s, {c_threads / c_cli:.2f}x)")
     note("  (cluster start-up, not counted)", f"{t_start:.2f} s", "", "")
 
     client.close()
