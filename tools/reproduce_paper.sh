@@ -15,6 +15,8 @@
 #   JOBS      parallel jobs                    (default: all cores)
 #   FIELDS    magnetic fields                  (default "homogeneous gait_lab")
 #   REPORT    1 = also write OUT/compare/report.html (large with many trials; default 0)
+#   SCORE_SKIP seconds left out of every score at the start of each trial (default 0, as the
+#             paper; compare --score-skip)
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 KINFUSE=${KINFUSE:-$here/build/release/bin/kinfuse}
@@ -24,6 +26,7 @@ MINUTES=${MINUTES:-15}
 JOBS=${JOBS:-$(nproc)}
 FIELDS=${FIELDS:-homogeneous gait_lab}
 REPORT=${REPORT:-0}
+SCORE_SKIP=${SCORE_SKIP:-0}
 config=$here/configs/lower_body_7.yaml
 
 if [[ ! -x $KINFUSE ]]; then
@@ -80,7 +83,7 @@ done
 report=(--no-report)
 [[ $REPORT == 1 ]] && report=()
 echo "reproduce_paper: comparing 5 variants on $((${#recordings[@]} / 2)) recordings" >&2
-"$KINFUSE" compare --jobs "$JOBS" "${report[@]}" \
+"$KINFUSE" compare --jobs "$JOBS" "${report[@]}" --score-skip "$SCORE_SKIP" \
   --title "kinfuse: reproduction of Slajpah et al. 2014, section 3" \
   --variant "model_ekf=$config" \
   --variant "mekf=$config,*.filter=mekf" \
