@@ -52,6 +52,9 @@ void run(benchmark::State& state, const std::string& name,
 void BM_model_ekf(benchmark::State& s) {
   run(s, "model_ekf", {});
 }
+void BM_model_ekf_full_vector(benchmark::State& s) {
+  run(s, "model_ekf", {{"mag_update", std::string("full_vector")}});
+}
 void BM_gravity_ekf(benchmark::State& s) {
   run(s, "gravity_ekf", {});
 }
@@ -69,6 +72,7 @@ void BM_complementary_dynamic(benchmark::State& s) {
 }
 
 BENCHMARK(BM_model_ekf);
+BENCHMARK(BM_model_ekf_full_vector);
 BENCHMARK(BM_gravity_ekf);
 BENCHMARK(BM_mekf);
 BENCHMARK(BM_gyro_integration);

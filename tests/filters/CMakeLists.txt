@@ -1,10 +1,13 @@
 # Filter plugin tests: Jacobians against finite differences, start-up, analytic motions, long
-# still runs, robustness (NaN, jittered steps, covariance health) and allocation-free steps.
+# still runs, robustness (NaN, jittered steps, covariance health), robust measurement handling
+# (gates, disturbance and rest detectors; the shared BROAD trials) and allocation-free steps.
 include(GoogleTest)
 
 add_executable(kinfuse_filters_tests
-  test_jacobians.cpp test_startup.cpp test_tracking.cpp test_long_runs.cpp test_robustness.cpp)
+  test_jacobians.cpp test_startup.cpp test_tracking.cpp test_long_runs.cpp test_robustness.cpp
+  test_measurement_handling.cpp)
 target_include_directories(kinfuse_filters_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(kinfuse_filters_tests PRIVATE KINFUSE_SHARED_DIR="${KINFUSE_SHARED_DIR}")
 target_link_libraries(kinfuse_filters_tests PRIVATE kinfuse_filters_impl GTest::gtest_main)
 kinfuse_warnings(kinfuse_filters_tests)
 gtest_discover_tests(kinfuse_filters_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)

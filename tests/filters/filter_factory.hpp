@@ -10,7 +10,7 @@
 #include "kinfuse_filters/complementary.hpp"
 #include "kinfuse_filters/gyro_integration.hpp"
 #include "kinfuse_filters/mekf.hpp"
-#include "kinfuse_filters/model_ekf.hpp"
+#include "kinfuse_filters/quat_rate_ekf.hpp"
 
 namespace kinfuse::filters::testing {
 

@@ -6,7 +6,7 @@
 
 #include "kinfuse/params.hpp"
 #include "kinfuse_filters/mekf.hpp"
-#include "kinfuse_filters/model_ekf.hpp"
+#include "kinfuse_filters/quat_rate_ekf.hpp"
 
 namespace kinfuse::filters {
 namespace {

@@ -8,50 +8,56 @@
 
 namespace kinfuse::filters {
 
-std::vector<ParamSpec> Complementary::parameters() {
-  return {
-      param_double("kp", 0.5, "1/s", 0.0, 100.0,
-                   "Mahony's proportional gain k_P: rate at which the accelerometer (and "
-                   "magnetometer) pull the estimate; default 0.5 (time constant 2 s, gait)"),
-      param_double("ki", 0.01, "1/s^2", 0.0, 100.0,
-                   "Mahony's integral gain k_I (gyro-bias estimate); default 0.01 (bias "
-                   "converges in tens of seconds, well damped with kp 0.5)"),
-      param_double("mag_weight", 1.0, "1", 0.0, 100.0,
-                   "weight k_m of the heading term relative to the accelerometer term"),
-      param_bool("dynamic_compensation", false,
-                 "subtract S_a1 + w x (w x r1) + w_dot x r1 (eq 2) from the accelerometer "
-                 "before taking it as the gravity direction (to run inside the chain)"),
-      param_double("acc_gate", 3.0, "m/s^2", 0.0, 1e4,
-                   "ignore the accelerometer when its (compensated) norm differs from g by "
-                   "more than this; 0 = off"),
-      mag_norm_gate_param(),
-      param_bool("use_magnetometer", true, "correct the heading with the magnetometer"),
-      startup_bias_param(),
-  };
+ParamTable<Complementary::Settings> Complementary::parameter_table() {
+  using S = Settings;
+  ParamTable<S> t;
+  t.bind(param_double("kp", 0.5, "1/s", 0.0, 100.0,
+                      "Mahony's proportional gain k_P: rate at which the accelerometer (and "
+                      "magnetometer) pull the estimate; default 0.5 (time constant 2 s, gait)"),
+         &S::kp);
+  t.bind(param_double("ki", 0.01, "1/s^2", 0.0, 100.0,
+                      "Mahony's integral gain k_I (gyro-bias estimate); default 0.01 (bias "
+                      "converges in tens of seconds, well damped with kp 0.5)"),
+         &S::ki);
+  t.bind(param_double("mag_weight", 1.0, "1", 0.0, 100.0,
+                      "weight k_m of the heading term relative to the accelerometer term"),
+         &S::mag_weight);
+  t.bind(param_bool("dynamic_compensation", false,
+                    "subtract S_a1 + w x (w x r1) + w_dot x r1 (eq 2) from the accelerometer "
+                    "before taking it as the gravity direction (to run inside the chain)"),
+         &S::dynamic_compensation);
+  t.bind(param_double("acc_gate", 3.0, "m/s^2", 0.0, 1e4,
+                      "ignore the accelerometer when its (compensated) norm differs from g by "
+                      "more than this; 0 = off"),
+         &S::acc_gate);
+  MagDisturbanceDetector::declare(t, &S::mag, MagDisturbanceDetector::Settings{});
+  t.bind(param_bool("use_magnetometer", true, "correct the heading with the magnetometer"),
+         &S::use_mag);
+  t.bind(startup_bias_param(), &S::use_startup_bias);
+  RestDetector::declare(t, &S::rest, RestDetector::Settings{});
+  return t;
 }
 
-Complementary::Complementary(const Params& params)
-    : kp_(params.get_double("kp")),
-      ki_(params.get_double("ki")),
-      mag_weight_(params.get_double("mag_weight")),
-      acc_gate_(params.get_double("acc_gate")),
-      mag_norm_gate_(params.get_double("mag_norm_gate")),
-      dynamic_compensation_(params.get_bool("dynamic_compensation")),
-      use_mag_(params.get_bool("use_magnetometer")),
-      use_startup_bias_(params.get_bool("use_startup_bias")) {}
+std::vector<ParamSpec> Complementary::parameters() {
+  return parameter_table().specs();
+}
+
+Complementary::Complementary(const Params& params) : settings_(parameter_table().read(params)) {}
 
 void Complementary::initialise(const StillPeriod& still) {
-  const Startup s = run_startup(still, use_mag_, use_startup_bias_, "complementary");
+  const Startup s =
+      run_startup(still, settings_.use_mag, settings_.use_startup_bias, "complementary");
   q_ = s.q0;
   bias_.setZero();
   startup_bias_ = s.gyro_bias;
   field_earth_ = s.field_earth;
-  field_norm_ = s.field_norm;
   field_dir_earth_ = all_finite(field_earth_) ? field_earth_.normalized() : Vec3::UnitX();
   have_last_gyr_ = false;
   last_gyr_.setZero();
   omega_dot_.setZero();
   differentiator_.reset();
+  if (all_finite(field_earth_)) mag_detector_.reset(still.mag, rotate_inverse(q_, Vec3::UnitY()));
+  rest_.reset(startup_bias_);
   initialised_ = true;
   estimate_ = SegmentEstimate{};
   estimate_.q = q_;
@@ -60,7 +66,8 @@ void Complementary::initialise(const StillPeriod& still) {
 
 const SegmentEstimate& Complementary::step(const FilterInput& in) {
   if (!initialised_) throw UsageError("complementary: step() called before initialise()");
-  const bool mag_active = use_mag_ && all_finite(field_earth_);
+  const Settings& st = settings_;
+  const bool mag_active = st.use_mag && all_finite(field_earth_);
   const InputValidity v = check_input(in, mag_active);
   FilterDiagnostics& diag = estimate_.diagnostics;
   diag.flags = v.flags;
@@ -68,6 +75,10 @@ const SegmentEstimate& Complementary::step(const FilterInput& in) {
   if (!v.dt_ok) {
     differentiator_.reset();
     return estimate_;
+  }
+  if (v.gyr_ok && v.acc_ok && rest_.update(st.rest, in.gyr, in.acc, in.dt)) {
+    bias_ = rest_.bias() - startup_bias_;  // the mean rate at rest is the bias
+    diag.flags |= FilterFlag::kAtRest;
   }
   Vec3 w = last_gyr_;
   Vec3 w_mid = last_gyr_;
@@ -88,11 +99,11 @@ const SegmentEstimate& Complementary::step(const FilterInput& in) {
   Vec3 w_mes = Vec3::Zero();
   if (v.acc_ok) {
     Vec3 g_meas = in.acc;  // -S_g plus the dynamic acceleration (eq 6)
-    if (dynamic_compensation_) {
+    if (st.dynamic_compensation) {
       g_meas -= rotate_inverse(q_, a1) + lever_arm_acceleration(w - bias_, omega_dot_, r1);  // eq 2
     }
     const double n = g_meas.norm();
-    if (n < 1e-6 || (acc_gate_ > 0.0 && std::abs(n - kGravity) > acc_gate_)) {
+    if (n < 1e-6 || (st.acc_gate > 0.0 && std::abs(n - kGravity) > st.acc_gate)) {
       diag.flags |= FilterFlag::kAccRejected;
     } else {
       const Vec3 e = (g_meas / n).cross(up_est);  // v_a x v̂_a
@@ -108,19 +119,21 @@ const SegmentEstimate& Complementary::step(const FilterInput& in) {
     const Vec3 m_est = rotate_inverse(q_, field_dir_earth_);
     const Vec3 hm = m - m.dot(up_est) * up_est;
     const Vec3 hm_est = m_est - m_est.dot(up_est) * up_est;
-    if ((mag_norm_gate_ > 0.0 && std::abs(n / field_norm_ - 1.0) > mag_norm_gate_) ||
-        hm.norm() < 0.1 || hm_est.norm() < 0.1) {
+    if (!mag_detector_.update(st.mag, in.mag, up_est, (w - bias_).norm(), in.dt)) {
+      diag.flags |= FilterFlag::kMagRejected;
+      diag.flags |= FilterFlag::kMagDisturbed;
+    } else if (hm.norm() < 0.1 || hm_est.norm() < 0.1) {
       diag.flags |= FilterFlag::kMagRejected;
     } else {
-      const Vec3 e = mag_weight_ * hm.normalized().cross(hm_est.normalized());
+      const Vec3 e = st.mag_weight * hm.normalized().cross(hm_est.normalized());
       w_mes += e;
       diag.innovation_norm += e.squaredNorm();
     }
   }
   diag.innovation_norm = std::sqrt(diag.innovation_norm);
 
-  bias_ -= ki_ * w_mes * in.dt;  // Mahony eq: b_dot = -k_I w_mes
-  const Vec3 w_corr = w_mid - bias_ + kp_ * w_mes;
+  bias_ -= st.ki * w_mes * in.dt;  // Mahony eq: b_dot = -k_I w_mes
+  const Vec3 w_corr = w_mid - bias_ + st.kp * w_mes;
   q_ = (q_ * quat_exp(w_corr * in.dt)).normalized();
 
   estimate_.q = q_;

@@ -10,25 +10,31 @@ namespace {
 constexpr double kDeg = M_PI / 180.0;
 }
 
+ParamTable<GyroIntegration::Settings> GyroIntegration::parameter_table() {
+  using S = Settings;
+  ParamTable<S> t;
+  t.bind(param_double("gyro_noise", 0.3 * kDeg, "rad/s", 0.0, 1.0,
+                      "sigma of the gyroscope white noise per sample: the reported attitude "
+                      "variance grows by (sigma dt)^2 per step; default 0.3 deg/s"),
+         &S::gyro_noise);
+  t.bind(param_bool("use_magnetometer_at_startup", true,
+                    "take the initial heading from eq 13 with the still-period field (otherwise "
+                    "the segment's X axis projected on the horizontal)"),
+         &S::use_mag_startup);
+  t.bind(startup_bias_param(), &S::use_startup_bias);
+  return t;
+}
+
 std::vector<ParamSpec> GyroIntegration::parameters() {
-  return {
-      param_double("gyro_noise", 0.3 * kDeg, "rad/s", 0.0, 1.0,
-                   "sigma of the gyroscope white noise per sample: the reported attitude "
-                   "variance grows by (sigma dt)^2 per step; default 0.3 deg/s"),
-      param_bool("use_magnetometer_at_startup", true,
-                 "take the initial heading from eq 13 with the still-period field (otherwise "
-                 "the segment's X axis projected on the horizontal)"),
-      startup_bias_param(),
-  };
+  return parameter_table().specs();
 }
 
 GyroIntegration::GyroIntegration(const Params& params)
-    : gyro_noise_(params.get_double("gyro_noise")),
-      use_mag_startup_(params.get_bool("use_magnetometer_at_startup")),
-      use_startup_bias_(params.get_bool("use_startup_bias")) {}
+    : settings_(parameter_table().read(params)) {}
 
 void GyroIntegration::initialise(const StillPeriod& still) {
-  const Startup s = run_startup(still, use_mag_startup_, use_startup_bias_, "gyro_integration");
+  const Startup s =
+      run_startup(still, settings_.use_mag_startup, settings_.use_startup_bias, "gyro_integration");
   q_ = s.q0;
   startup_bias_ = s.gyro_bias;
   field_earth_ = s.field_earth;
@@ -66,7 +72,7 @@ const SegmentEstimate& GyroIntegration::step(const FilterInput& in) {
     differentiator_.reset();
   }
   q_ = (q_ * quat_exp(w_mid * in.dt)).normalized();
-  P_.diagonal().array() += gyro_noise_ * in.dt * gyro_noise_ * in.dt;
+  P_.diagonal().array() += settings_.gyro_noise * in.dt * settings_.gyro_noise * in.dt;
   estimate_.q = q_;
   estimate_.omega = w;
   // Eq 8 input: the sample, or the gravity-only model where it is missing.

@@ -11,47 +11,75 @@ namespace {
 constexpr double kDeg = M_PI / 180.0;
 }
 
-std::vector<ParamSpec> Mekf::parameters() {
-  return {
-      param_double("gyro_noise", 0.3 * kDeg, "rad/s", 1e-7, 1.0,
-                   "sigma of the gyroscope white noise per sample: attitude process noise "
-                   "(sigma dt)^2 per step; default 0.3 deg/s (body-worn MEMS, 100 Hz)"),
-      param_double("gyro_bias_noise", 2e-4, "rad/s/sqrt(s)", 0.0, 1.0,
-                   "bias random walk density: Q of b is this^2 dt; default 2e-4 (MEMS bias "
-                   "wandering a few 0.1 deg/s per hour)"),
-      param_double("initial_bias_std", 1.0 * kDeg, "rad/s", 1e-9, 1.0,
-                   "initial sigma of the bias error (after subtracting the still-period mean)"),
-      param_double("initial_attitude_std", 0.05, "rad", 1e-9, 3.0,
-                   "initial sigma of the attitude error after eq 13"),
-      param_double("acc_noise", 0.5, "m/s^2", 1e-4, 100.0,
-                   "sigma of the accelerometer (eq 2): sensor noise 0.03 plus model error "
-                   "(lever arms, soft tissue, a1); the w_dot x r1 differentiator noise is added"),
-      param_double("free_base_acc_noise", 3.0, "m/s^2", 0.0, 100.0,
-                   "free base (a1 unknown): a1 is taken as zero and this sigma is added in "
-                   "quadrature to acc_noise; default 3 m/s^2, trunk acceleration in walking"),
-      ekf_acc_gate_param(),
-      param_double("heading_noise", 0.05, "rad", 1e-6, 10.0,
-                   "sigma of the magnetometer heading innovation (eq 14, horizontal part only); "
-                   "default 0.05 rad (3 deg, indoor field disturbances)"),
-      mag_norm_gate_param(),
-      param_bool("use_magnetometer", true,
-                 "use the heading from eq 14 (and eq 13 at start-up); false: heading drifts"),
-      startup_bias_param(),
-  };
+ParamTable<Mekf::Settings> Mekf::parameter_table() {
+  using S = Settings;
+  ParamTable<S> t;
+  t.bind(param_double("gyro_noise", 0.3 * kDeg, "rad/s", 1e-7, 1.0,
+                      "sigma of the gyroscope white noise per sample: attitude process noise "
+                      "(sigma dt)^2 per step; default 0.3 deg/s (body-worn MEMS, 100 Hz)"),
+         &S::gyro_noise);
+  t.bind(param_double("gyro_bias_noise", 2e-4, "rad/s/sqrt(s)", 0.0, 1.0,
+                      "bias random walk density: Q of b is this^2 dt; default 2e-4 (MEMS bias "
+                      "wandering a few 0.1 deg/s per hour)"),
+         &S::bias_noise);
+  t.bind(param_double("bias_max_rate", 0.5, "rad/s", 0.0, 100.0,
+                      "the accelerometer corrects the bias only while |w| is below this: above "
+                      "it the unmodelled lever-arm acceleration (w x (w x r), w_dot x r) of a "
+                      "free segment would enter the bias; 0 = always"),
+         &S::bias_max_rate);
+  t.bind(param_double("initial_bias_std", 1.0 * kDeg, "rad/s", 1e-9, 1.0,
+                      "initial sigma of the bias error (after subtracting the still-period mean)"),
+         &S::p0_bias);
+  t.bind(param_double("initial_attitude_std", 0.05, "rad", 1e-9, 3.0,
+                      "initial sigma of the attitude error after eq 13"),
+         &S::p0_att);
+  t.bind(param_double("acc_noise", 0.5, "m/s^2", 1e-4, 100.0,
+                      "sigma of the accelerometer (eq 2): sensor noise 0.03 plus model error "
+                      "(lever arms, soft tissue, a1); the w_dot x r1 differentiator noise is "
+                      "added"),
+         &S::acc_noise);
+  t.bind(param_double("free_base_acc_noise", 3.0, "m/s^2", 0.0, 100.0,
+                      "free base (a1 unknown): a1 is taken as zero and this sigma is added in "
+                      "quadrature to acc_noise; default 3 m/s^2, trunk acceleration in walking"),
+         &S::free_base_acc_noise);
+  AccelerometerGate::Settings acc;
+  acc.gate = 15.0;
+  acc.free_gate = 2.0;
+  acc.timeout = 3.0;
+  AccelerometerGate::declare(t, &S::acc, acc);
+  t.bind_choice(param_string("mag_update", "full_vector", {},
+                             "heading: the magnetometer corrects the heading only (one row); "
+                             "full_vector: eq 14 on the field direction (three rows)"),
+                &S::mag_update,
+                std::vector<std::pair<std::string, MagUpdate>>{
+                    {"heading", MagUpdate::kHeading}, {"full_vector", MagUpdate::kFullVector}});
+  t.bind(param_double("heading_noise", 0.05, "rad", 1e-6, 10.0,
+                      "sigma of the magnetometer heading innovation (mag_update = heading); "
+                      "default 0.05 rad (3 deg, indoor field disturbances)"),
+         &S::heading_noise);
+  t.bind(param_double("mag_noise", 0.05, "1", 1e-5, 10.0,
+                      "sigma of the field-direction rows (mag_update = full_vector), "
+                      "dimensionless; default 0.05 (about 3 deg)"),
+         &S::mag_noise);
+  t.bind(param_bool("heading_updates_bias", false,
+                    "let the heading row correct the gyro bias too (false: a Schmidt update on "
+                    "the attitude only, so heading errors caused by a tilt error or a field "
+                    "disturbance cannot enter the bias)"),
+         &S::heading_updates_bias);
+  MagDisturbanceDetector::declare(t, &S::mag, MagDisturbanceDetector::Settings{});
+  t.bind(param_bool("use_magnetometer", true,
+                    "use the magnetometer (and eq 13 at start-up); false: heading drifts"),
+         &S::use_mag);
+  t.bind(startup_bias_param(), &S::use_startup_bias);
+  RestDetector::declare(t, &S::rest, RestDetector::Settings{});
+  return t;
 }
 
-Mekf::Mekf(const Params& params)
-    : gyro_noise_(params.get_double("gyro_noise")),
-      bias_noise_(params.get_double("gyro_bias_noise")),
-      acc_noise_(params.get_double("acc_noise")),
-      free_base_acc_noise_(params.get_double("free_base_acc_noise")),
-      acc_gate_(params.get_double("acc_gate")),
-      heading_noise_(params.get_double("heading_noise")),
-      mag_norm_gate_(params.get_double("mag_norm_gate")),
-      p0_att_(params.get_double("initial_attitude_std")),
-      p0_bias_(params.get_double("initial_bias_std")),
-      use_mag_(params.get_bool("use_magnetometer")),
-      use_startup_bias_(params.get_bool("use_startup_bias")) {}
+std::vector<ParamSpec> Mekf::parameters() {
+  return parameter_table().specs();
+}
+
+Mekf::Mekf(const Params& params) : settings_(parameter_table().read(params)) {}
 
 Quat Mekf::step_rotation(const Vec3& phi, Mat3* Rt, Mat3* Jr) {
   // One sine/cosine pair of the half angle gives exp(phi), R(phi)^T and Jr(phi).
@@ -100,39 +128,49 @@ bool Mekf::heading_error(const Quat& q, const Vec3& field_dir_segment, const Vec
                          double* psi, HeadingJacobian* jac) {
   const Mat3 R = q.toRotationMatrix();
   const Vec3 m = R * field_dir_segment;
-  const Vec3& b = field_dir_earth;
-  const double s = m.z() * b.x() - m.x() * b.z();  // (m x b) . Y
-  const double c = m.x() * b.x() + m.z() * b.z();  // horizontal dot product
-  const double mh2 = m.x() * m.x() + m.z() * m.z();
-  const double bh2 = b.x() * b.x() + b.z() * b.z();
-  if (mh2 < 0.01 * m.squaredNorm() || bh2 < 0.01 * b.squaredNorm()) return false;
-  *psi = std::atan2(s, c);
+  Eigen::Matrix<double, 1, 3> dpsi_dm;
+  if (!horizontal_angle(m, field_dir_earth, psi, jac != nullptr ? &dpsi_dm : nullptr)) {
+    return false;
+  }
   if (jac != nullptr) {
-    const double d = s * s + c * c;
-    const Eigen::Matrix<double, 1, 3> dpsi_dm((-c * b.z() - s * b.x()) / d, 0.0,
-                                              (c * b.x() - s * b.z()) / d);
-    jac->leftCols<3>() = dpsi_dm * (-R * skew(field_dir_segment));  // m(dtheta) = R (I+[dth]x) m_S
+    jac->leftCols<3>() = dpsi_dm * (-R * skew(field_dir_segment));  // m(dth) = R (I+[dth]x) m_S
     jac->rightCols<3>().setZero();
   }
   return true;
 }
 
+Mekf::HeadingJacobian Mekf::heading_row(const Quat& q) {
+  // Error dtheta = -phi R^T e_y is a rotation by phi about Earth Y, which changes psi by -phi.
+  HeadingJacobian h = HeadingJacobian::Zero();
+  h.segment<3>(kAtt) = -rotate_inverse(q, Vec3::UnitY()).transpose();
+  return h;
+}
+
 void Mekf::initialise(const StillPeriod& still) {
-  const Startup s = run_startup(still, use_mag_, use_startup_bias_, "mekf");
+  const Settings& st = settings_;
+  const Startup s = run_startup(still, st.use_mag, st.use_startup_bias, "mekf");
   q_ = s.q0;
   bias_.setZero();
   startup_bias_ = s.gyro_bias;
   field_earth_ = s.field_earth;
-  field_norm_ = s.field_norm;
   field_dir_earth_ = all_finite(field_earth_) ? field_earth_.normalized() : Vec3::UnitX();
   P_.setZero();
-  P_.diagonal().head<3>().setConstant(p0_att_ * p0_att_);
-  P_.diagonal().tail<3>().setConstant(p0_bias_ * p0_bias_);
+  P_.diagonal().segment<3>(kAtt).setConstant(st.p0_att * st.p0_att);
+  P_.diagonal().segment<3>(kBias).setConstant(st.p0_bias * st.p0_bias);
+  heading_free_ = !(st.use_mag && all_finite(field_earth_));
+  if (heading_free_) {
+    // No magnetometer: the heading is the start-up convention, no initial variance along it.
+    const Vec3 up = rotate_inverse(q_, Vec3::UnitY());
+    P_.block<3, 3>(kAtt, kAtt) -= st.p0_att * st.p0_att * up * up.transpose();
+  }
   have_last_gyr_ = false;
   last_gyr_.setZero();
   omega_dot_.setZero();
   omega_dot_var_ = 0.0;
   differentiator_.reset();
+  acc_gate_.reset();
+  if (all_finite(field_earth_)) mag_detector_.reset(still.mag, rotate_inverse(q_, Vec3::UnitY()));
+  rest_.reset(Vec3::Zero());
   initialised_ = true;
   estimate_ = SegmentEstimate{};
   estimate_.q = q_;
@@ -140,27 +178,32 @@ void Mekf::initialise(const StillPeriod& still) {
   estimate_.diagnostics.covariance_trace = P_.trace();
 }
 
-void Mekf::scalar_update(const Eigen::Matrix<double, 1, kErr>& h, double innovation, double r,
-                         Eigen::Matrix<double, kErr, 1>* dx) {
-  const Eigen::Matrix<double, kErr, 1> b = P_ * h.transpose();
+void Mekf::scalar_update(const ErrRow& h, double innovation, double r, ErrVec* dx) {
+  const ErrVec b = P_ * h.transpose();
   const double s = h.dot(b) + r;
   if (!(s > 0.0)) return;
-  const Eigen::Matrix<double, kErr, 1> k = b / s;
+  const ErrVec k = b / s;
   *dx += k * (innovation - h.dot(*dx));  // linearised at the prior
   P_.noalias() -= k * b.transpose();
 }
 
-const SegmentEstimate& Mekf::step(const FilterInput& in) {
-  if (!initialised_) throw UsageError("mekf: step() called before initialise()");
-  const bool mag_active = use_mag_ && all_finite(field_earth_);
-  const InputValidity v = check_input(in, mag_active);
+void Mekf::attitude_only_update(const ErrRow& h, double innovation, double r, ErrVec* dx) {
+  // Schmidt (consider) update: the gain on the bias is zero, the bias and its covariance are
+  // left as they are; only the attitude rows of P and its cross-covariance are updated.
+  const ErrVec b = P_ * h.transpose();
+  const double s = h.dot(b) + r;
+  if (!(s > 0.0)) return;
+  const Vec3 k = b.segment<3>(kAtt) / s;
+  const double e = innovation - h.dot(*dx);
+  dx->segment<3>(kAtt) += k * e;
+  P_.block<3, 3>(kAtt, kAtt).noalias() -= k * b.segment<3>(kAtt).transpose();
+  P_.block<3, 3>(kAtt, kBias).noalias() -= k * b.segment<3>(kBias).transpose();
+  P_.block<3, 3>(kBias, kAtt) = P_.block<3, 3>(kAtt, kBias).transpose();
+}
+
+void Mekf::gather(const FilterInput& in, const InputValidity& v, Batch* b) {
+  const Settings& st = settings_;
   FilterDiagnostics& diag = estimate_.diagnostics;
-  diag.flags = v.flags;
-  if (!v.dt_ok) {
-    differentiator_.reset();
-    diag.innovation_norm = 0.0;
-    return estimate_;
-  }
   const double dt = in.dt;
 
   // Rate over the interval (trapezoid of the two bounding samples) and at this sample.
@@ -172,13 +215,14 @@ const SegmentEstimate& Mekf::step(const FilterInput& in) {
     Vec3 wd;
     if (differentiator_.update(gyr, dt, &wd)) {
       omega_dot_ = wd;
-      omega_dot_var_ = gyro_noise_ * gyro_noise_ * differentiator_.noise_gain2();
+      omega_dot_var_ = st.gyro_noise * st.gyro_noise * differentiator_.noise_gain2();
     }
     last_gyr_ = gyr;
     have_last_gyr_ = true;
   } else {
     differentiator_.reset();  // w_dot held at its last value
   }
+  b->gyr = gyr;
 
   // Predict: P <- F P F^T with F = [Phi, Psi; 0, I], by blocks.
   const Vec3 w_mid = gyr_mid - bias_;
@@ -196,45 +240,100 @@ const SegmentEstimate& Mekf::step(const FilterInput& in) {
     P_.topRightCorner<3, 3>() = V;
     P_.bottomLeftCorner<3, 3>() = V.transpose();
   }
-  const double att_var = gyro_noise_ * dt * gyro_noise_ * dt * (v.gyr_ok ? 1.0 : 100.0);
-  P_.diagonal().head<3>().array() += att_var;
-  P_.diagonal().tail<3>().array() += bias_noise_ * bias_noise_ * dt;
+  const double att_var = st.gyro_noise * dt * st.gyro_noise * dt * (v.gyr_ok ? 1.0 : 100.0);
+  P_.diagonal().segment<3>(kAtt).array() += att_var;
+  P_.diagonal().segment<3>(kBias).array() += st.bias_noise * st.bias_noise * dt;
 
-  // Update.
-  Eigen::Matrix<double, kErr, 1> dx = Eigen::Matrix<double, kErr, 1>::Zero();
-  double innov2 = 0.0;
+  // Rest: zero-rate rows on the bias (true w = 0, so gyr = b + noise).
+  if (v.gyr_ok && v.acc_ok && rest_.update(st.rest, in.gyr, in.acc, dt)) {
+    diag.flags |= FilterFlag::kAtRest;
+    b->use_rest = true;
+    b->y_rest = gyr - bias_;
+    b->r_rest = st.gyro_noise * st.gyro_noise;
+  }
+
   const Vec3 w = gyr - bias_;
-  const Vec3 a1 = (in.a1_known && all_finite(in.a1_earth)) ? in.a1_earth : Vec3::Zero();
-  const Vec3 r1 = all_finite(in.r1) ? in.r1 : Vec3::Zero();
+  b->a1 = (in.a1_known && all_finite(in.a1_earth)) ? in.a1_earth : Vec3::Zero();
+  b->r1 = all_finite(in.r1) ? in.r1 : Vec3::Zero();
   if (v.acc_ok) {
-    const Vec3 ya = in.acc - accelerometer_model(q_, w, omega_dot_, a1, r1);
-    if (acc_gate_ > 0.0 && ya.norm() > acc_gate_) {
+    const Vec3 ya = in.acc - accelerometer_model(q_, w, omega_dot_, b->a1, b->r1);
+    const AccelerometerGate::Decision d = acc_gate_.assess(st.acc, ya, in.a1_known, dt);
+    if (!d.accept) {
       diag.flags |= FilterFlag::kAccRejected;
     } else {
-      const AccJacobian H = accelerometer_jacobian(q_, w, a1, r1);
-      double r = acc_noise_ * acc_noise_ + r1.squaredNorm() * omega_dot_var_;
-      if (!in.a1_known) r += free_base_acc_noise_ * free_base_acc_noise_;
-      for (int i = 0; i < 3; ++i) scalar_update(H.row(i), ya[i], r, &dx);
-      innov2 += ya.squaredNorm();
+      b->use_acc = true;
+      b->acc_updates_bias = st.bias_max_rate <= 0.0 || w.norm() <= st.bias_max_rate;
+      b->y_acc = ya;
+      b->H_acc = accelerometer_jacobian(q_, w, b->a1, b->r1);
+      b->r_acc =
+          st.acc_noise * st.acc_noise + b->r1.squaredNorm() * omega_dot_var_ + d.extra_variance;
+      if (!in.a1_known) b->r_acc += st.free_base_acc_noise * st.free_base_acc_noise;
     }
   }
   if (v.mag_ok) {
     const double norm = in.mag.norm();
-    double psi = 0.0;
-    HeadingJacobian Hm;
-    if ((mag_norm_gate_ > 0.0 && std::abs(norm / field_norm_ - 1.0) > mag_norm_gate_) ||
-        !heading_error(q_, in.mag / norm, field_dir_earth_, &psi, &Hm)) {
+    const Vec3 up = rotate_inverse(q_, Vec3::UnitY());
+    if (!mag_detector_.update(st.mag, in.mag, up, w.norm(), dt)) {
       diag.flags |= FilterFlag::kMagRejected;
+      diag.flags |= FilterFlag::kMagDisturbed;
+    } else if (st.mag_update == MagUpdate::kFullVector) {
+      const Vec3 u = rotate_inverse(q_, field_dir_earth_);  // eq 14
+      b->mag_rows = 3;
+      b->y_mag = in.mag / norm - u;
+      b->H_mag.leftCols<3>() = skew(u);
+      b->H_mag.rightCols<3>().setZero();
+      b->r_mag = st.mag_noise * st.mag_noise;
     } else {
-      scalar_update(Hm, -psi, heading_noise_ * heading_noise_, &dx);  // z = 0, h = psi
-      innov2 += psi * psi;
+      double psi = 0.0;
+      const HeadingJacobian Hm = heading_row(q_);
+      if (!heading_error(q_, in.mag / norm, field_dir_earth_, &psi, nullptr)) {
+        diag.flags |= FilterFlag::kMagRejected;
+      } else {
+        b->mag_rows = 1;
+        b->y_mag[0] = -psi;  // z = 0, h = psi
+        b->H_mag.row(0) = Hm;
+        b->r_mag = st.heading_noise * st.heading_noise;
+      }
     }
   }
+}
 
+double Mekf::update(const Batch& b, ErrVec* dx) {
+  double innov2 = 0.0;
+  if (b.use_rest) {
+    for (int i = 0; i < 3; ++i) {
+      ErrRow h = ErrRow::Zero();
+      h[kBias + i] = 1.0;
+      scalar_update(h, b.y_rest[i], b.r_rest, dx);
+    }
+  }
+  if (b.use_acc) {
+    for (int i = 0; i < 3; ++i) {
+      if (b.acc_updates_bias) {
+        scalar_update(b.H_acc.row(i), b.y_acc[i], b.r_acc, dx);
+      } else {
+        attitude_only_update(b.H_acc.row(i), b.y_acc[i], b.r_acc, dx);
+      }
+    }
+    innov2 += b.y_acc.squaredNorm();
+  }
+  for (int i = 0; i < b.mag_rows; ++i) {
+    if (b.mag_rows == 1 && !settings_.heading_updates_bias) {
+      attitude_only_update(b.H_mag.row(i), b.y_mag[i], b.r_mag, dx);
+    } else {
+      scalar_update(b.H_mag.row(i), b.y_mag[i], b.r_mag, dx);
+    }
+    innov2 += b.y_mag[i] * b.y_mag[i];
+  }
+  return innov2;
+}
+
+void Mekf::publish(const FilterInput& in, const InputValidity& v, const Batch& b, const ErrVec& dx,
+                   double innov2) {
   // Inject the error and reset.
-  const Vec3 dth = dx.head<3>();
+  const Vec3 dth = dx.segment<3>(kAtt);
   q_ = (q_ * quat_exp(dth)).normalized();
-  bias_ += dx.tail<3>();
+  bias_ += dx.segment<3>(kBias);
   if (dth.squaredNorm() > 0.0) {
     const Mat3 G = Mat3::Identity() - 0.5 * skew(dth);  // reset Jacobian (attitude block)
     const Mat3 A = P_.topLeftCorner<3, 3>();
@@ -245,14 +344,33 @@ const SegmentEstimate& Mekf::step(const FilterInput& in) {
   }
   P_ = 0.5 * (P_ + P_.transpose()).eval();
 
-  const Vec3 w_post = gyr - bias_;
+  const Vec3 w_post = b.gyr - bias_;
   estimate_.q = q_;
   estimate_.omega = w_post;
   estimate_.omega_dot = omega_dot_;
   estimate_.specific_force =
-      v.acc_ok ? in.acc : accelerometer_model(q_, w_post, omega_dot_, a1, r1);
+      v.acc_ok ? in.acc : accelerometer_model(q_, w_post, omega_dot_, b.a1, b.r1);
+  FilterDiagnostics& diag = estimate_.diagnostics;
   diag.innovation_norm = std::sqrt(innov2);
   diag.covariance_trace = P_.trace();
+}
+
+const SegmentEstimate& Mekf::step(const FilterInput& in) {
+  if (!initialised_) throw UsageError("mekf: step() called before initialise()");
+  const bool mag_active = settings_.use_mag && all_finite(field_earth_);
+  const InputValidity v = check_input(in, mag_active);
+  FilterDiagnostics& diag = estimate_.diagnostics;
+  diag.flags = v.flags;
+  if (!v.dt_ok) {
+    differentiator_.reset();
+    diag.innovation_norm = 0.0;
+    return estimate_;
+  }
+  Batch b;
+  gather(in, v, &b);
+  ErrVec dx = ErrVec::Zero();
+  const double innov2 = update(b, &dx);
+  publish(in, v, b, dx, innov2);
   return estimate_;
 }
 

@@ -9,8 +9,10 @@
 // q* E_a1 q + w x (w x r1) + w_dot x r1 (w_dot from the differentiated gyroscope), is subtracted
 // from the accelerometer, so that what remains is -S_g and the filter can run inside the chain.
 // Magnetometer (optional): only the component of v_m x v̂_m along the estimated vertical is used,
-// so the field corrects heading and never inclination. An accelerometer whose (compensated) norm
-// differs from g by more than `acc_gate` is not used (kAccRejected).
+// so the field corrects heading and never inclination; a field failing the disturbance test
+// (MagDisturbanceDetector, norm and dip) is not used (kMagRejected, kMagDisturbed). An
+// accelerometer whose (compensated) norm differs from g by more than `acc_gate` is not used
+// (kAccRejected). Rest (RestDetector) sets the bias estimate to the mean rate (kAtRest).
 // covariance(): empty (0x0), the filter keeps none.
 #pragma once
 
@@ -18,16 +20,35 @@
 
 #include "kinfuse/filter.hpp"
 #include "kinfuse/params.hpp"
-#include "kinfuse_filters/common.hpp"
+#include "kinfuse_filters/input_validity.hpp"
+#include "kinfuse_filters/measurement_gates.hpp"
+#include "kinfuse_filters/param_binding.hpp"
+#include "kinfuse_filters/quaternion_algebra.hpp"
+#include "kinfuse_filters/rate_differentiator.hpp"
+#include "kinfuse_filters/startup.hpp"
 
 namespace kinfuse::filters {
 
 /// Mahony's complementary filter (see the file comment).
 class Complementary final : public Filter {
  public:
+  /// Every parameter, bound to its member by parameter_table().
+  struct Settings {
+    double kp = 0.0;                       ///< kp, 1/s
+    double ki = 0.0;                       ///< ki, 1/s^2
+    double mag_weight = 0.0;               ///< mag_weight
+    double acc_gate = 0.0;                 ///< acc_gate on | |a| - g |, m/s^2
+    bool dynamic_compensation = false;     ///< dynamic_compensation
+    bool use_mag = true;                   ///< use_magnetometer
+    bool use_startup_bias = true;          ///< use_startup_bias
+    MagDisturbanceDetector::Settings mag;  ///< mag_norm_gate, mag_dip_gate, ...
+    RestDetector::Settings rest;           ///< rest_detection, ...
+  };
   /// Builds from validated parameters (see parameters()).
   explicit Complementary(const Params& params);
-  /// The parameter declaration.
+  /// The parameter table.
+  static ParamTable<Settings> parameter_table();
+  /// The parameter declaration: parameter_table().specs().
   static std::vector<ParamSpec> parameters();
 
   void initialise(const StillPeriod& still) override;
@@ -37,25 +58,25 @@ class Complementary final : public Filter {
     return Eigen::Map<const Eigen::MatrixXd>(nullptr, 0, 0);
   }
   Vec3 earth_field() const override { return field_earth_; }
-  bool uses_magnetometer() const override { return use_mag_; }
+  bool uses_magnetometer() const override { return settings_.use_mag; }
 
   /// The integral term's gyro-bias estimate b̂, rad/s.
   const Vec3& gyro_bias() const { return bias_; }
 
  private:
-  double kp_, ki_, mag_weight_, acc_gate_, mag_norm_gate_;
-  bool dynamic_compensation_, use_mag_, use_startup_bias_;
+  Settings settings_;
   bool initialised_ = false;
   Quat q_ = Quat::Identity();
   Vec3 bias_ = Vec3::Zero();
   Vec3 startup_bias_ = Vec3::Zero();
   Vec3 field_earth_{kMissing, kMissing, kMissing};
   Vec3 field_dir_earth_ = Vec3::UnitX();
-  double field_norm_ = kMissing;
   Vec3 last_gyr_ = Vec3::Zero();
   bool have_last_gyr_ = false;
   Vec3 omega_dot_ = Vec3::Zero();
   RateDifferentiator differentiator_;
+  MagDisturbanceDetector mag_detector_;
+  RestDetector rest_;
   SegmentEstimate estimate_;
 };
 

@@ -9,16 +9,28 @@
 
 #include "kinfuse/filter.hpp"
 #include "kinfuse/params.hpp"
-#include "kinfuse_filters/common.hpp"
+#include "kinfuse_filters/input_validity.hpp"
+#include "kinfuse_filters/param_binding.hpp"
+#include "kinfuse_filters/quaternion_algebra.hpp"
+#include "kinfuse_filters/rate_differentiator.hpp"
+#include "kinfuse_filters/startup.hpp"
 
 namespace kinfuse::filters {
 
 /// Gyroscope-only strapdown integration (see the file comment).
 class GyroIntegration final : public Filter {
  public:
+  /// Every parameter, bound to its member by parameter_table().
+  struct Settings {
+    double gyro_noise = 0.0;       ///< gyro_noise, rad/s
+    bool use_mag_startup = true;   ///< use_magnetometer_at_startup
+    bool use_startup_bias = true;  ///< use_startup_bias
+  };
   /// Builds from validated parameters (see parameters()).
   explicit GyroIntegration(const Params& params);
-  /// The parameter declaration.
+  /// The parameter table.
+  static ParamTable<Settings> parameter_table();
+  /// The parameter declaration: parameter_table().specs().
   static std::vector<ParamSpec> parameters();
 
   void initialise(const StillPeriod& still) override;
@@ -31,8 +43,7 @@ class GyroIntegration final : public Filter {
   bool uses_magnetometer() const override { return false; }
 
  private:
-  double gyro_noise_;
-  bool use_mag_startup_, use_startup_bias_;
+  Settings settings_;
   bool initialised_ = false;
   Quat q_ = Quat::Identity();
   Mat3 P_ = Mat3::Zero();

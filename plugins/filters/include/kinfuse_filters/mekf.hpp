@@ -10,9 +10,16 @@
 //  - Accelerometer: the kinematic model of eq 2 with a1 rotated in with q (eq 11), w = gyro - b at
 //    this sample and w_dot from the differentiated gyroscope (the RateDifferentiator of
 //    common.hpp; its noise through r1 is added to R). H = [[S_a_grav]x, -d(w x (w x r1))/dw].
-//  - Magnetometer: heading only. The measured field direction is rotated to Earth with q and its
-//    horizontal part compared with that of E_B (eq 12): the scalar innovation is the angle about
-//    Earth Y between them, so a disturbed field cannot tilt the inclination.
+//  - Magnetometer (`mag_update`): `heading` (default), heading only: the measured field direction
+//    is rotated to Earth with q and its horizontal part compared with that of E_B (eq 12): the
+//    scalar innovation is the angle about Earth Y between them, so a disturbed field cannot tilt
+//    the inclination; `full_vector`: eq 14 on the field direction, three rows,
+//    H = [[q* E_B q]x, 0]. A sample failing the disturbance test (MagDisturbanceDetector) is not
+//    used (kMagRejected, kMagDisturbed).
+//  - Accelerometer gate, adaptive noise and rest detection (online bias: a zero-rate row on the
+//    bias while at rest, kAtRest) from measurement_gates.hpp.
+//  - One step is gather (checks, rates, predict, innovations and gates), update (sequential
+//    scalar rows) and publish (error injection, reset, estimate).
 //  - Updates are sequential scalar updates linearised at the prior; the error is injected into
 //    the nominal state and P is reset with G = diag(I - ½[dtheta]x, I). No renormalisation
 //    fudge: q is kept unit by construction (exponential map).
@@ -22,7 +29,12 @@
 
 #include "kinfuse/filter.hpp"
 #include "kinfuse/params.hpp"
-#include "kinfuse_filters/common.hpp"
+#include "kinfuse_filters/input_validity.hpp"
+#include "kinfuse_filters/measurement_gates.hpp"
+#include "kinfuse_filters/param_binding.hpp"
+#include "kinfuse_filters/quaternion_algebra.hpp"
+#include "kinfuse_filters/rate_differentiator.hpp"
+#include "kinfuse_filters/startup.hpp"
 
 namespace kinfuse::filters {
 
@@ -30,13 +42,39 @@ namespace kinfuse::filters {
 class Mekf final : public Filter {
  public:
   static constexpr int kErr = 6;  ///< error-state size: dtheta (3), db (3)
+  /// Error-state offsets.
+  static constexpr int kAtt = 0, kBias = 3;
+  using ErrVec = Eigen::Matrix<double, kErr, 1>;
+  using ErrRow = Eigen::Matrix<double, 1, kErr>;
   using ErrCov = Eigen::Matrix<double, kErr, kErr>;
   using AccJacobian = Eigen::Matrix<double, 3, kErr>;
   using HeadingJacobian = Eigen::Matrix<double, 1, kErr>;
 
+  /// Every parameter, bound to its member by parameter_table().
+  struct Settings {
+    double gyro_noise = 0.0;                        ///< gyro_noise, rad/s
+    double bias_noise = 0.0;                        ///< gyro_bias_noise, rad/s/sqrt(s)
+    double p0_bias = 0.0;                           ///< initial_bias_std, rad/s
+    double bias_max_rate = 0.0;                     ///< bias_max_rate, rad/s
+    double p0_att = 0.0;                            ///< initial_attitude_std, rad
+    double acc_noise = 0.0;                         ///< acc_noise, m/s^2
+    double free_base_acc_noise = 0.0;               ///< free_base_acc_noise, m/s^2
+    double heading_noise = 0.0;                     ///< heading_noise, rad
+    double mag_noise = 0.0;                         ///< mag_noise (full_vector rows), 1
+    bool heading_updates_bias = false;              ///< heading_updates_bias
+    bool use_mag = true;                            ///< use_magnetometer
+    bool use_startup_bias = true;                   ///< use_startup_bias
+    MagUpdate mag_update = MagUpdate::kFullVector;  ///< mag_update
+    AccelerometerGate::Settings acc;                ///< acc_gate, free_acc_gate, ...
+    MagDisturbanceDetector::Settings mag;           ///< mag_norm_gate, mag_dip_gate, ...
+    RestDetector::Settings rest;                    ///< rest_detection, ...
+  };
+
   /// Builds from validated parameters (see parameters()).
   explicit Mekf(const Params& params);
-  /// The parameter declaration.
+  /// The parameter table.
+  static ParamTable<Settings> parameter_table();
+  /// The parameter declaration: parameter_table().specs().
   static std::vector<ParamSpec> parameters();
 
   void initialise(const StillPeriod& still) override;
@@ -46,9 +84,9 @@ class Mekf final : public Filter {
     return Eigen::Map<const Eigen::MatrixXd>(P_.data(), kErr, kErr);
   }
   Vec3 earth_field() const override { return field_earth_; }
-  bool uses_magnetometer() const override { return use_mag_; }
+  bool uses_magnetometer() const override { return settings_.use_mag; }
 
-  /// The estimated gyroscope bias b, rad/s (segment frame).
+  /// The estimated gyroscope bias b, rad/s (segment frame), beyond the start-up mean.
   const Vec3& gyro_bias() const { return bias_; }
 
   /// exp(phi) of the step rotation phi = w dt, with R(phi)^T and the right Jacobian Jr(phi).
@@ -68,28 +106,56 @@ class Mekf final : public Filter {
   static bool heading_error(const Quat& q, const Vec3& field_dir_segment,
                             const Vec3& field_dir_earth, double* psi, HeadingJacobian* jac);
 
- private:
-  void scalar_update(const Eigen::Matrix<double, 1, kErr>& h, double innovation, double r,
-                     Eigen::Matrix<double, kErr, 1>* dx);
+  /// The row of the heading update: d psi / d(dtheta, db) restricted to rotations about Earth Y,
+  /// -(q* e_y q)^T on dtheta. The exact derivative of heading_error() has tilt components
+  /// wherever the field dips (65 deg here), through which heading innovations tilted the
+  /// estimate: the cause of mekf's inclination error on fast rotation.
+  static HeadingJacobian heading_row(const Quat& q);
 
-  // Parameters.
-  double gyro_noise_, bias_noise_, acc_noise_, free_base_acc_noise_, acc_gate_;
-  double heading_noise_, mag_norm_gate_, p0_att_, p0_bias_;
-  bool use_mag_, use_startup_bias_;
+ private:
+  /// The rows of one step's update, gathered before any is applied (named: acc, mag, rest).
+  struct Batch {
+    bool use_acc = false;
+    bool acc_updates_bias = true;  ///< false: Schmidt update on the attitude only (fast motion)
+    Vec3 y_acc = Vec3::Zero();
+    double r_acc = 1.0;
+    AccJacobian H_acc = AccJacobian::Zero();
+    int mag_rows = 0;  ///< 0, 1 (heading) or 3 (full vector)
+    Vec3 y_mag = Vec3::Zero();
+    double r_mag = 1.0;
+    AccJacobian H_mag = AccJacobian::Zero();
+    bool use_rest = false;  ///< zero-rate rows on the bias (at rest)
+    Vec3 y_rest = Vec3::Zero();
+    double r_rest = 1.0;
+    Vec3 gyr = Vec3::Zero();  ///< this sample's rate minus the start-up bias
+    Vec3 a1 = Vec3::Zero(), r1 = Vec3::Zero();
+  };
+
+  void gather(const FilterInput& in, const InputValidity& v, Batch* b);
+  double update(const Batch& b, ErrVec* dx);
+  void publish(const FilterInput& in, const InputValidity& v, const Batch& b, const ErrVec& dx,
+               double innov2);
+  void scalar_update(const ErrRow& h, double innovation, double r, ErrVec* dx);
+  void attitude_only_update(const ErrRow& h, double innovation, double r, ErrVec* dx);
+
+  Settings settings_;
   // Run state.
   bool initialised_ = false;
   Quat q_ = Quat::Identity();
   Vec3 bias_ = Vec3::Zero();
   ErrCov P_ = ErrCov::Zero();
   Vec3 startup_bias_ = Vec3::Zero();
+  bool heading_free_ = false;  // no magnetometer: no initial variance along the heading
   Vec3 field_earth_{kMissing, kMissing, kMissing};
   Vec3 field_dir_earth_ = Vec3::UnitX();
-  double field_norm_ = kMissing;
   Vec3 last_gyr_ = Vec3::Zero();  // last valid gyro sample minus the start-up bias
   bool have_last_gyr_ = false;
   Vec3 omega_dot_ = Vec3::Zero();
   double omega_dot_var_ = 0.0;
   RateDifferentiator differentiator_;
+  AccelerometerGate acc_gate_;
+  MagDisturbanceDetector mag_detector_;
+  RestDetector rest_;
   SegmentEstimate estimate_;
 };
 

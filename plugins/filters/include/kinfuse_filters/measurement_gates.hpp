@@ -1,0 +1,345 @@
+// Robust measurement handling shared by every accelerometer/magnetometer-aided filter (and open
+// to any other filter of this library): the accelerometer gate with adaptive noise, the magnetic
+// disturbance detector (field norm and dip angle against a learned, re-acquired reference) and
+// the rest detector that feeds the online gyroscope-bias estimate. Each helper has a Settings
+// struct, declares its parameters once into the owning filter's ParamTable (param_binding.hpp)
+// and keeps a few numbers of run state; none allocates in update().
+//
+// Methods: the disturbance test on norm and dip, the re-acquisition of a steady new field while
+// the sensor turns, and the rest test on the deviation of gyroscope and accelerometer from their
+// low-passed values follow the description of D. Laidig and T. Seel, "VQF: Highly accurate IMU
+// orientation estimation with bias estimation and magnetic disturbance rejection", Information
+// Fusion 91, 2023 (sections on magnetic disturbance rejection and rest detection); the code and
+// the parameter names are this project's.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+
+#include "kinfuse/filter.hpp"
+#include "kinfuse/params.hpp"
+#include "kinfuse_filters/param_binding.hpp"
+
+namespace kinfuse::filters {
+
+/// How a filter's magnetometer enters its update (parameter `mag_update`).
+enum class MagUpdate {
+  kHeading,     ///< one row: the heading of the field only (inclination from the accelerometer)
+  kFullVector,  ///< eq 14: the three rows of the field direction (the paper)
+};
+
+/// First-order low-pass coefficient for time constant tau over dt (1 = follow at once).
+inline double lowpass_gain(double dt, double tau) {
+  return tau > 0.0 ? 1.0 - std::exp(-dt / tau) : 1.0;
+}
+
+// ---------------------------------------------------------------------------------------------
+
+/// The accelerometer gate: rejects an innovation |z_a - h_a| above a bound (a tighter one for a
+/// free segment, whose a1 is unknown and whose translational acceleration therefore shows in the
+/// innovation), never for longer than `timeout` in a row (so a filter that has drifted by more
+/// than the gate recovers), and inflates the variance of accepted samples by the part of the
+/// innovation beyond the noise (adaptive noise).
+class AccelerometerGate {
+ public:
+  /// The parameters (keys in declare()).
+  struct Settings {
+    double gate = 15.0;     ///< acc_gate, m/s^2, a1 known; 0 = off
+    double free_gate = 0;   ///< free_acc_gate, m/s^2, a1 unknown; 0 = off
+    double timeout = 0.0;   ///< acc_gate_timeout, s of continuous rejection; 0 = no limit
+    double adaptive = 0.0;  ///< acc_adaptive_noise: variance += (this * |innovation|)^2
+  };
+  /// What assess() decides for one sample.
+  struct Decision {
+    bool accept = true;           ///< use the sample
+    double extra_variance = 0.0;  ///< added to the row variance, (m/s^2)^2
+  };
+
+  /// Declares acc_gate, free_acc_gate, acc_gate_timeout and acc_adaptive_noise with `defaults`,
+  /// bound to the member `sub` of the filter's settings S.
+  template <class S>
+  static void declare(ParamTable<S>& t, Settings S::*sub, const Settings& defaults);
+
+  /// Forgets the rejection timer (start-up).
+  void reset() {
+    rejected_for_ = 0.0;
+    timed_out_ = false;
+  }
+  /// Decides on the innovation `innovation` (z_a - h_a) of a sample taken dt after the last.
+  /// Once rejection has lasted `timeout`, samples are used again until one passes the gate.
+  Decision assess(const Settings& s, const Vec3& innovation, bool a1_known, double dt) {
+    Decision d;
+    const double n = innovation.norm();
+    const double gate = a1_known ? s.gate : s.free_gate;
+    const bool fails = gate > 0.0 && n > gate;
+    if (!fails) {
+      rejected_for_ = 0.0;
+      timed_out_ = false;
+    } else if (!timed_out_) {
+      rejected_for_ += dt;
+      if (s.timeout > 0.0 && rejected_for_ >= s.timeout) {
+        timed_out_ = true;
+      } else {
+        d.accept = false;
+        return d;
+      }
+    }
+    d.extra_variance = s.adaptive * s.adaptive * n * n;
+    return d;
+  }
+
+ private:
+  double rejected_for_ = 0.0;
+  bool timed_out_ = false;
+};
+
+// ---------------------------------------------------------------------------------------------
+
+/// The magnetic disturbance detector. A sample is disturbed when its norm differs from the
+/// reference norm by more than `norm_gate` (relative) or its dip angle (angle of the field below
+/// the horizontal plane of the filter's current vertical estimate) from the reference dip by more
+/// than `dip_gate`. The reference starts at the start-up field (eq 12), follows slow changes of
+/// an undisturbed field (time constant `ref_tau`), and is re-acquired when a field different
+/// from it has stayed steady (within half the gates) for `new_time` while the sensor turned
+/// faster than `new_min_rate` (a homogeneous new field, not a magnet beside a resting sensor);
+/// before the first confirmation of the start-up reference the shorter `new_first_time` applies
+/// (the start-up field may itself be disturbed). While a sample is rejected the filter skips
+/// its magnetometer update and sets FilterFlag::kMagDisturbed; its heading uncertainty then grows
+/// only at the rate of its gyroscope process noise (bounded, no reset), and the first accepted
+/// sample after the disturbance corrects it with the gain that uncertainty implies.
+class MagDisturbanceDetector {
+ public:
+  /// The parameters (keys in declare()).
+  struct Settings {
+    double norm_gate = 0.1;                   ///< mag_norm_gate, relative; 0 = norm test off
+    double dip_gate = 10.0 * M_PI / 180;      ///< mag_dip_gate, rad; 0 = dip test off
+    double ref_tau = 20.0;                    ///< mag_ref_tau, s
+    double new_time = 20.0;                   ///< mag_new_time, s; 0 = never re-acquire
+    double new_first_time = 5.0;              ///< mag_new_first_time, s
+    double new_min_rate = 20.0 * M_PI / 180;  ///< mag_new_min_rate, rad/s
+  };
+  /// Declares mag_norm_gate, mag_dip_gate, mag_ref_tau, mag_new_time, mag_new_first_time and
+  /// mag_new_min_rate with `defaults`, bound to the member `sub` of the filter's settings S.
+  template <class S>
+  static void declare(ParamTable<S>& t, Settings S::*sub, const Settings& defaults);
+
+  /// Starts from the start-up field S_B(0) (any unit) and vertical `up` (unit, segment frame).
+  void reset(const Vec3& field, const Vec3& up) {
+    ref_norm_ = field.norm();
+    ref_dip_ = dip_of(field, up);
+    cand_norm_ = ref_norm_;
+    cand_dip_ = ref_dip_;
+    cand_time_ = 0.0;
+    accepted_time_ = 0.0;
+    confirmed_ = false;
+    disturbed_ = false;
+  }
+  /// Tests the field sample `field` (segment frame) against the reference, with the filter's
+  /// current vertical `up` (unit, segment frame) and angular rate |w| `rate` (rad/s), dt after
+  /// the last sample. Returns true when the sample may be used.
+  bool update(const Settings& s, const Vec3& field, const Vec3& up, double rate, double dt) {
+    const double norm = field.norm();
+    const double dip = dip_of(field, up);
+    const bool off = s.norm_gate <= 0.0 && s.dip_gate <= 0.0;
+    disturbed_ = !off && differs(s, norm, dip, ref_norm_, ref_dip_, 1.0);
+    // Candidate for a new reference: the low-passed field, steady while the sensor turns.
+    const double kc = lowpass_gain(dt, 1.0);
+    if (differs(s, norm, dip, cand_norm_, cand_dip_, 0.5)) {
+      cand_norm_ = norm;
+      cand_dip_ = dip;
+      cand_time_ = 0.0;
+    } else {
+      cand_norm_ += kc * (norm - cand_norm_);
+      cand_dip_ += kc * (dip - cand_dip_);
+      if (rate >= s.new_min_rate) cand_time_ += dt;
+    }
+    if (disturbed_) {
+      accepted_time_ = 0.0;
+      const double need = confirmed_ ? s.new_time : s.new_first_time;
+      if (need > 0.0 && cand_time_ >= need) {
+        ref_norm_ = cand_norm_;  // the steady new field is the reference from now on
+        ref_dip_ = cand_dip_;
+        disturbed_ = false;
+        confirmed_ = true;
+      }
+    }
+    if (!disturbed_) {
+      const double k = lowpass_gain(dt, s.ref_tau);
+      ref_norm_ += k * (norm - ref_norm_);
+      ref_dip_ += k * (dip - ref_dip_);
+      accepted_time_ += dt;
+      if (accepted_time_ >= s.new_time) confirmed_ = true;
+    }
+    return !disturbed_;
+  }
+  /// Whether the last sample was disturbed (rejected).
+  bool disturbed() const { return disturbed_; }
+  /// The reference norm (unit of the samples) and dip (rad) in use.
+  double reference_norm() const { return ref_norm_; }
+  double reference_dip() const { return ref_dip_; }
+
+  /// The dip angle (rad) of `field` below the plane normal to `up` (positive downwards).
+  static double dip_of(const Vec3& field, const Vec3& up) {
+    const double n = field.norm();
+    if (!(n > 0.0)) return 0.0;
+    return -std::asin(std::clamp(field.dot(up) / n, -1.0, 1.0));
+  }
+
+ private:
+  static bool differs(const Settings& s, double norm, double dip, double ref_norm, double ref_dip,
+                      double scale) {
+    if (s.norm_gate > 0.0 && std::abs(norm / ref_norm - 1.0) > scale * s.norm_gate) return true;
+    if (s.dip_gate > 0.0 && std::abs(dip - ref_dip) > scale * s.dip_gate) return true;
+    return false;
+  }
+  double ref_norm_ = 1.0, ref_dip_ = 0.0;
+  double cand_norm_ = 1.0, cand_dip_ = 0.0, cand_time_ = 0.0;
+  double accepted_time_ = 0.0;
+  bool confirmed_ = false;
+  bool disturbed_ = false;
+};
+
+// ---------------------------------------------------------------------------------------------
+
+/// The rest detector and online gyroscope-bias estimate. The gyroscope and the accelerometer are
+/// low-passed (time constant `tau`); the sensor is at rest once both samples have stayed within
+/// `gyr_threshold` and `acc_threshold` of their low-passed values for `min_time`. While at rest
+/// the mean gyroscope rate (low-passed with `bias_tau`) is the bias estimate; its magnitude is
+/// clipped to `max_bias`.
+class RestDetector {
+ public:
+  /// The parameters (keys in declare()).
+  struct Settings {
+    bool enabled = true;                      ///< rest_detection
+    double gyr_threshold = 2.0 * M_PI / 180;  ///< rest_gyr_threshold, rad/s
+    double acc_threshold = 0.5;               ///< rest_acc_threshold, m/s^2
+    double min_time = 1.5;                    ///< rest_min_time, s
+    double tau = 0.5;                         ///< rest_filter_tau, s
+    double bias_tau = 2.0;                    ///< rest_bias_tau, s
+    double max_bias = 2.0 * M_PI / 180;       ///< rest_max_bias, rad/s
+  };
+  /// Declares rest_detection, rest_gyr_threshold, rest_acc_threshold, rest_min_time,
+  /// rest_filter_tau, rest_bias_tau and rest_max_bias with `defaults`, bound to `sub` of S.
+  template <class S>
+  static void declare(ParamTable<S>& t, Settings S::*sub, const Settings& defaults);
+
+  /// Starts with the bias estimate `bias` (rad/s) and no rest.
+  void reset(const Vec3& bias) {
+    bias_ = bias;
+    have_lp_ = false;
+    rest_time_ = 0.0;
+    at_rest_ = false;
+  }
+  /// Feeds one raw gyroscope and accelerometer sample, dt after the last. Returns whether the
+  /// sensor is at rest (and the bias estimate was updated).
+  bool update(const Settings& s, const Vec3& gyr, const Vec3& acc, double dt) {
+    if (!s.enabled) return at_rest_ = false;
+    if (!have_lp_) {
+      gyr_lp_ = gyr;
+      acc_lp_ = acc;
+      have_lp_ = true;
+    }
+    const double k = lowpass_gain(dt, s.tau);
+    gyr_lp_ += k * (gyr - gyr_lp_);
+    acc_lp_ += k * (acc - acc_lp_);
+    const bool still = (gyr - gyr_lp_).norm() < s.gyr_threshold &&
+                       (acc - acc_lp_).norm() < s.acc_threshold &&
+                       gyr_lp_.norm() < s.max_bias + s.gyr_threshold;
+    rest_time_ = still ? rest_time_ + dt : 0.0;
+    at_rest_ = rest_time_ >= s.min_time;
+    if (at_rest_) {
+      bias_ += lowpass_gain(dt, s.bias_tau) * (gyr - bias_);
+      const double b = bias_.norm();
+      if (b > s.max_bias) bias_ *= s.max_bias / b;
+    }
+    return at_rest_;
+  }
+  /// Whether the last sample was at rest.
+  bool at_rest() const { return at_rest_; }
+  /// The gyroscope-bias estimate, rad/s (segment frame).
+  const Vec3& bias() const { return bias_; }
+
+ private:
+  Vec3 gyr_lp_ = Vec3::Zero(), acc_lp_ = Vec3::Zero();
+  Vec3 bias_ = Vec3::Zero();
+  bool have_lp_ = false;
+  double rest_time_ = 0.0;
+  bool at_rest_ = false;
+};
+
+// ---------------------------------------------------------------------------------------------
+// Declarations
+
+template <class S>
+void AccelerometerGate::declare(ParamTable<S>& t, Settings S::*sub, const Settings& d) {
+  t.bind(param_double("acc_gate", d.gate, "m/s^2", 0.0, 1e4,
+                      "reject the accelerometer when |z_a - h_a| exceeds this with a1 known "
+                      "(impacts); 0 = off"),
+         sub, &Settings::gate);
+  t.bind(param_double("free_acc_gate", d.free_gate, "m/s^2", 0.0, 1e4,
+                      "the same gate for a free segment (a1 unknown): its translational "
+                      "acceleration shows in the innovation; 0 = off"),
+         sub, &Settings::free_gate);
+  t.bind(param_double("acc_gate_timeout", d.timeout, "s", 0.0, 1e4,
+                      "after this long of continuous rejection the accelerometer is used again "
+                      "(recovery from an estimate off by more than the gate); 0 = no limit"),
+         sub, &Settings::timeout);
+  t.bind(param_double("acc_adaptive_noise", d.adaptive, "1", 0.0, 100.0,
+                      "adaptive accelerometer noise: the row variance grows by (this * "
+                      "|z_a - h_a|)^2; 0 = fixed noise"),
+         sub, &Settings::adaptive);
+}
+
+template <class S>
+void MagDisturbanceDetector::declare(ParamTable<S>& t, Settings S::*sub, const Settings& d) {
+  t.bind(param_double("mag_norm_gate", d.norm_gate, "1", 0.0, 10.0,
+                      "magnetic disturbance when | |S_B|/|B_ref| - 1 | exceeds this (B_ref "
+                      "learned while the field is steady); 0 = norm test off"),
+         sub, &Settings::norm_gate);
+  t.bind(param_double("mag_dip_gate", d.dip_gate, "rad", 0.0, M_PI,
+                      "magnetic disturbance when the dip angle differs from the reference dip by "
+                      "more than this; 0 = dip test off"),
+         sub, &Settings::dip_gate);
+  t.bind(param_double("mag_ref_tau", d.ref_tau, "s", 0.0, 1e5,
+                      "time constant with which the norm/dip reference follows an undisturbed "
+                      "field"),
+         sub, &Settings::ref_tau);
+  t.bind(param_double("mag_new_time", d.new_time, "s", 0.0, 1e5,
+                      "a different field steady this long while the sensor turns becomes the new "
+                      "reference (re-acquisition); 0 = never"),
+         sub, &Settings::new_time);
+  t.bind(param_double("mag_new_first_time", d.new_first_time, "s", 0.0, 1e5,
+                      "the same before the start-up reference has been confirmed (a disturbance "
+                      "present from the start)"),
+         sub, &Settings::new_first_time);
+  t.bind(param_double("mag_new_min_rate", d.new_min_rate, "rad/s", 0.0, 100.0,
+                      "re-acquisition time only counts while |w| is at least this"),
+         sub, &Settings::new_min_rate);
+}
+
+template <class S>
+void RestDetector::declare(ParamTable<S>& t, Settings S::*sub, const Settings& d) {
+  t.bind(param_bool("rest_detection", d.enabled,
+                    "detect rest and estimate the gyroscope bias online while at rest"),
+         sub, &Settings::enabled);
+  t.bind(param_double("rest_gyr_threshold", d.gyr_threshold, "rad/s", 0.0, 10.0,
+                      "rest: |gyro - low-passed gyro| below this"),
+         sub, &Settings::gyr_threshold);
+  t.bind(param_double("rest_acc_threshold", d.acc_threshold, "m/s^2", 0.0, 100.0,
+                      "rest: |acc - low-passed acc| below this"),
+         sub, &Settings::acc_threshold);
+  t.bind(param_double("rest_min_time", d.min_time, "s", 0.0, 1e4,
+                      "rest once both tests have held this long"),
+         sub, &Settings::min_time);
+  t.bind(param_double("rest_filter_tau", d.tau, "s", 0.0, 100.0,
+                      "time constant of the low-passed gyro and acc of the rest tests"),
+         sub, &Settings::tau);
+  t.bind(param_double("rest_bias_tau", d.bias_tau, "s", 0.0, 1e4,
+                      "time constant of the gyro-bias estimate (mean rate) while at rest"),
+         sub, &Settings::bias_tau);
+  t.bind(param_double("rest_max_bias", d.max_bias, "rad/s", 0.0, 1.0,
+                      "largest gyro-bias magnitude the rest estimate may take"),
+         sub, &Settings::max_bias);
+}
+
+}  // namespace kinfuse::filters

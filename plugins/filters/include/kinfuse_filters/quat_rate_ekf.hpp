@@ -1,0 +1,235 @@
+// QuatRateEkf, the paper's model-based EKF (section 2.3, eqs 15-26) and its
+// accelerometer-as-gravity variant.
+//
+// State (eq 16), 18 values in this order: S_omega (0-2, rad/s), S_omega_dot (3-5, rad/s^2),
+// E_q (6-9, w x y z), E_q_dot (10-13, 1/s), E_q_ddot (14-17, 1/s^2). covariance() is the 18x18 P
+// in that order. Measurements (eq 18): z = [S_omega, S_omega_dot, S_a, S_B/|S_B|].
+//
+// Decisions on the points the paper leaves open (plugins/filters/README.md has the reasons):
+//  - Consistency projection after each update: q is normalised, then q_dot = ½ q ⊗ [0, w] and
+//    q_ddot = ½ q_dot ⊗ [0, w] + ½ q ⊗ [0, w_dot] are recomputed from the posterior (the
+//    definitions behind eq 17), and P is mapped through the Jacobian G of that projection,
+//    P ← G P G^T. q_dot and q_ddot are thus exact functions of (w, w_dot, q), the predict of
+//    eq 17 is the explicit Euler step q + ½ q ⊗ [0, w] Δt, and P keeps no variance along |q|.
+//  - quat_integration: `euler` is eq 17 as printed (q + q_dot Δt); the default `taylor2` adds
+//    ½ q_ddot Δt^2 (the paper's own q_ddot state), which removes the half-sample lag of the
+//    explicit Euler step (about ½|w|Δt, 1.4 deg at 5 rad/s and 100 Hz).
+//  - Because G has zero columns for q_dot and q_ddot and h (eq 19) does not depend on them,
+//    the update (eqs 22-24) is carried out exactly on the (w, w_dot, q) block only: the full
+//    18-state update followed by the projection gives the same result.
+//  - Eqs 22-24 as sequential scalar updates (R diagonal), linearised once at the prior (same
+//    result as the batch update, no matrix inverse), P ← P - b b^T / s per row, symmetrised.
+//  - h uses the normalised quaternion in eqs 7, 11 and 14 (they are rotations), so the
+//    accelerometer cannot pull |q| away from 1.
+//  - Magnetometer (`mag_update`): `heading` (default) uses only the heading of the field, one
+//    scalar row: the angle about Earth Y between the horizontal parts of q S_B q* and E_B, so the
+//    inclination comes from the accelerometer alone and a disturbed field cannot tilt it;
+//    `full_vector` is the paper's eq 14 on the field direction S_B/|S_B| against E_B/|E_B|
+//    (eq 12), three rows. Either way a sample that fails the disturbance test
+//    (MagDisturbanceDetector: norm and dip against a learned reference) is not used
+//    (kMagRejected, kMagDisturbed).
+//  - Accelerometer: the AccelerometerGate (innovation gate, tighter for a free segment, with a
+//    timeout and adaptive noise) rejects impacts and sustained translation (kAccRejected).
+//  - Rest (RestDetector): the gyro bias subtracted from S_w is re-estimated while at rest
+//    (kAtRest).
+//  - Missing (NaN) measurement rows are skipped; the state never sees them.
+//  - One step is gather (checks, differentiator, rest, innovations and gates per named row),
+//    update (eqs 22-24 on the core block) and publish (projection, estimate, diagnostics).
+#pragma once
+
+#include <vector>
+
+#include "kinfuse/filter.hpp"
+#include "kinfuse/params.hpp"
+#include "kinfuse_filters/input_validity.hpp"
+#include "kinfuse_filters/measurement_gates.hpp"
+#include "kinfuse_filters/param_binding.hpp"
+#include "kinfuse_filters/quaternion_algebra.hpp"
+#include "kinfuse_filters/rate_differentiator.hpp"
+#include "kinfuse_filters/startup.hpp"
+
+namespace kinfuse::filters {
+
+/// How the accelerometer is modelled in h_[7-9] (eq 19).
+enum class AccelerometerModel {
+  kKinematic,    ///< eq 2: S_a1 + w x (w x r1) + w_dot x r1 - S_g (model_ekf)
+  kGravityOnly,  ///< S_a = -S_g: the segment's own acceleration is treated as noise (gravity_ekf)
+};
+
+/// The EKF of eqs 16-26 with the accelerometer model as a run-time policy; the plugins
+/// `model_ekf` and `gravity_ekf` are this class with the two policies.
+class QuatRateEkf : public Filter {
+ public:
+  static constexpr int kStates = 18;  ///< eq 16
+  static constexpr int kMeas = 12;    ///< eq 18
+  static constexpr int kCore = 10;    ///< (w, w_dot, q): the states h depends on
+  /// State offsets (eq 16).
+  static constexpr int kOmega = 0, kOmegaDot = 3, kQuat = 6, kQuatDot = 10, kQuatDdot = 14;
+  /// Named measurement rows of z (eq 18): offset of each block and its dimension.
+  struct Row {
+    static constexpr int kGyr = 0, kGyrDim = 3;          ///< S_w
+    static constexpr int kGyrRate = 3, kGyrRateDim = 3;  ///< S_w_dot (differentiated gyro)
+    static constexpr int kAcc = 6, kAccDim = 3;          ///< S_a (eq 2)
+    static constexpr int kMag = 9, kMagDim = 3;          ///< S_B/|S_B| (eq 14)
+  };
+
+  using State = Eigen::Matrix<double, kStates, 1>;
+  using StateCov = Eigen::Matrix<double, kStates, kStates>;
+  using Meas = Eigen::Matrix<double, kMeas, 1>;
+  using MeasJacobian = Eigen::Matrix<double, kMeas, kStates>;
+  using CoreVec = Eigen::Matrix<double, kCore, 1>;
+  using CoreCov = Eigen::Matrix<double, kCore, kCore>;
+  using CoreRow = Eigen::Matrix<double, 1, kCore>;
+  using ProjectionJacobian = Eigen::Matrix<double, kStates, kCore>;
+
+  /// Every parameter, bound to its member by parameter_table().
+  struct Settings {
+    double gyro_noise = 0.0;                        ///< gyro_noise, rad/s
+    double omega_dot_noise = 0.0;                   ///< omega_dot_noise, rad/s^2
+    double acc_noise = 0.0;                         ///< acc_noise, m/s^2
+    double free_base_acc_noise = 0.0;               ///< free_base_acc_noise, m/s^2 (model_ekf only)
+    double mag_noise = 0.0;                         ///< mag_noise (full_vector rows), 1
+    double heading_noise = 0.0;                     ///< heading_noise (heading row), rad
+    double q_omega = 0.0;                           ///< omega_process_noise
+    double q_omega_dot = 0.0;                       ///< omega_dot_process_noise
+    double q_quat = 0.0;                            ///< quat_process_noise
+    double p0_omega_dot = 0.0;                      ///< initial_omega_dot_std
+    double p0_quat = 0.0;                           ///< initial_quat_std
+    bool taylor2 = true;                            ///< quat_integration == taylor2
+    bool use_mag = true;                            ///< use_magnetometer
+    bool use_startup_bias = true;                   ///< use_startup_bias
+    MagUpdate mag_update = MagUpdate::kFullVector;  ///< mag_update
+    AccelerometerGate::Settings acc;                ///< acc_gate, free_acc_gate, ...
+    MagDisturbanceDetector::Settings mag;           ///< mag_norm_gate, mag_dip_gate, ...
+    RestDetector::Settings rest;                    ///< rest_detection, ...
+  };
+
+  /// What h (eq 19) needs besides the state.
+  struct MeasurementContext {
+    AccelerometerModel model = AccelerometerModel::kKinematic;
+    Vec3 a1_earth = Vec3::Zero();          ///< E_a1 (eq 11), m/s^2
+    Vec3 r1 = Vec3::Zero();                ///< S_r1 (eq 2), m
+    Vec3 field_dir_earth = Vec3::UnitX();  ///< E_B/|E_B| (eq 12)
+  };
+
+  /// Builds from validated parameters (see parameter_specs()).
+  QuatRateEkf(const Params& params, AccelerometerModel model);
+
+  /// The parameter table of the variant (defaults differ for the accelerometer noise).
+  static ParamTable<Settings> parameter_table(AccelerometerModel model);
+  /// The parameter declaration of the variant: parameter_table(model).specs().
+  static std::vector<ParamSpec> parameter_specs(AccelerometerModel model);
+
+  void initialise(const StillPeriod& still) override;
+  const SegmentEstimate& step(const FilterInput& in) override;
+  const SegmentEstimate& estimate() const override { return estimate_; }
+  /// The 18x18 P in state order (eq 16); formed from the core block on demand.
+  Eigen::Map<const Eigen::MatrixXd> covariance() const override;
+  Vec3 earth_field() const override { return field_earth_; }
+  bool uses_magnetometer() const override { return settings_.use_mag; }
+
+  /// The state vector x (eq 16) after the last step.
+  const State& state() const { return x_; }
+  /// The settings read from the parameters.
+  const Settings& settings() const { return settings_; }
+  /// The gyroscope bias subtracted from S_w (start-up mean, then the rest estimate), rad/s.
+  const Vec3& gyro_bias() const { return gyro_bias_; }
+
+  /// Eq 17, f(x, Δt). With `taylor2` the quaternion row is q + q_dot Δt + ½ q_ddot Δt^2
+  /// (parameter quat_integration = taylor2) instead of eq 17's q + q_dot Δt.
+  static State process(const State& x, double dt, bool taylor2 = false);
+  /// Eq 25, A = df/dx at x (hand-written, 89 non-zeros of 324; 93 with taylor2).
+  static StateCov process_jacobian(const State& x, double dt, bool taylor2 = false);
+  /// The (w, w_dot, q) block of eq 21, A P A^T + diag(q_diag), using only the rows of A that
+  /// block needs (the q_dot, q_ddot rows are superseded by the consistency projection).
+  static CoreCov predict_core_covariance(const StateCov& P, double dt, const State& q_diag,
+                                         bool taylor2 = false);
+  /// The same block from the core covariance C alone, for P = G C G^T (G the Jacobian of the
+  /// last project()): A_core G is a 10x10 block-sparse map M, and the block is M C M^T +
+  /// diag(q_diag), so no 18x18 product is formed.
+  static CoreCov predict_core_from_core(const CoreCov& C, const ProjectionJacobian& G, double dt,
+                                        const State& q_diag, bool taylor2 = false);
+  /// Eq 19, h(x).
+  static Meas measurement(const State& x, const MeasurementContext& ctx);
+  /// Eq 26, H = dh/dx at x (hand-written, 48 non-zeros at most).
+  static MeasJacobian measurement_jacobian(const State& x, const MeasurementContext& ctx);
+  /// h(x) (eq 19) and the (w, w_dot, q) columns of H (eq 26; the others are zero) in one pass.
+  static void linearise(const State& x, const MeasurementContext& ctx, Meas* h,
+                        Eigen::Matrix<double, kMeas, kCore>* H_core);
+  /// The heading row: psi (rad), the angle about Earth Y from the horizontal part of the
+  /// measured field direction rotated to Earth with q, q S_b q*, to that of E_B; *H_q (if not
+  /// null) gets heading_row(x). False when either is near vertical.
+  static bool heading(const State& x, const Vec3& field_dir_segment, const Vec3& field_dir_earth,
+                      double* psi, Eigen::Matrix<double, 1, 4>* H_q);
+  /// The row of the heading update, d psi/d q restricted to rotations about Earth Y: the
+  /// magnetometer corrects heading only and its innovation cannot tilt the estimate (the exact
+  /// d psi/d q has tilt components wherever the field dips).
+  static Eigen::Matrix<double, 1, 4> heading_row(const State& x);
+  /// The unit direction in q-space of a rotation about Earth Y, L([0, e_y]) q/|q|.
+  static Vec4 heading_direction(const Vec4& q);
+  /// The consistency projection (see the file comment): returns the projected state and
+  /// writes its Jacobian with respect to (w, w_dot, q) into *G when G is not null.
+  static State project(const State& x, ProjectionJacobian* G);
+
+ private:
+  /// The rows of one step's update, gathered before any of them is applied.
+  struct Batch {
+    Meas y = Meas::Zero();                  ///< innovations z - h(x-)
+    Meas r = Meas::Ones();                  ///< row variances
+    bool use[kMeas] = {};                   ///< which rows are used
+    Eigen::Matrix<double, kMeas, kCore> H;  ///< core columns of H (eq 26)
+    bool use_heading = false;               ///< the heading row (mag_update = heading)
+    double y_heading = 0.0, r_heading = 1.0;
+    CoreRow H_heading = CoreRow::Zero();
+    MeasurementContext ctx;
+  };
+
+  void predict(double dt);
+  void gather(const FilterInput& in, const InputValidity& v, Batch* b);
+  double update(const Batch& b);
+  void publish(const FilterInput& in, const InputValidity& v, const Batch& b, double innov2);
+  void project_in_place();
+  void form_covariance() const;
+  double covariance_trace() const;
+
+  AccelerometerModel model_;
+  Settings settings_;
+  // Run state.
+  bool initialised_ = false;
+  State x_ = State::Zero();
+  CoreCov P_core_ = CoreCov::Zero();
+  mutable StateCov P_ = StateCov::Zero();  // G P_core G^T, formed by covariance()
+  mutable bool P_stale_ = true;
+  ProjectionJacobian G_ = ProjectionJacobian::Zero();  // of the last projection
+  State q_diag_ = State::Zero();                       // process noise variances per second
+  Vec3 field_earth_{kMissing, kMissing, kMissing};
+  Vec3 field_dir_earth_ = Vec3::UnitX();
+  Vec3 gyro_bias_ = Vec3::Zero();
+  bool heading_free_ = false;  // no magnetometer: the heading is a gauge (no variance along it)
+  RateDifferentiator differentiator_;
+  AccelerometerGate acc_gate_;
+  MagDisturbanceDetector mag_detector_;
+  RestDetector rest_;
+  SegmentEstimate estimate_;
+};
+
+/// Plugin `model_ekf`: the paper's filter (accelerometer by eq 2 with a1 and r1).
+class ModelEkf final : public QuatRateEkf {
+ public:
+  explicit ModelEkf(const Params& params) : QuatRateEkf(params, AccelerometerModel::kKinematic) {}
+  static std::vector<ParamSpec> parameters() {
+    return parameter_specs(AccelerometerModel::kKinematic);
+  }
+};
+
+/// Plugin `gravity_ekf`: the same EKF with the accelerometer modelled as gravity alone.
+class GravityEkf final : public QuatRateEkf {
+ public:
+  explicit GravityEkf(const Params& params)
+      : QuatRateEkf(params, AccelerometerModel::kGravityOnly) {}
+  static std::vector<ParamSpec> parameters() {
+    return parameter_specs(AccelerometerModel::kGravityOnly);
+  }
+};
+
+}  // namespace kinfuse::filters
