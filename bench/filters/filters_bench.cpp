@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "filter_factory.hpp"
+#include "kinfuse_filters/vqf.hpp"
 #include "swing_motion.hpp"
 
 namespace kinfuse::filters::testing {
@@ -68,12 +69,26 @@ void BM_complementary_dynamic(benchmark::State& s) {
   run(s, "complementary", {{"dynamic_compensation", true}});
 }
 
+// The vqf plugin (h3), made directly: it is not in filter_factory.hpp.
+void BM_vqf(benchmark::State& state) {
+  const auto& inputs = swing_inputs();
+  Vqf f(params_of<Vqf>());
+  f.initialise(startup_still(SwingMotion{}));
+  std::size_t k = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(f.step(inputs[k]));
+    if (++k == inputs.size()) k = 0;
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()));
+}
+
 BENCHMARK(BM_model_ekf);
 BENCHMARK(BM_gravity_ekf);
 BENCHMARK(BM_mekf);
 BENCHMARK(BM_gyro_integration);
 BENCHMARK(BM_complementary);
 BENCHMARK(BM_complementary_dynamic);
+BENCHMARK(BM_vqf);
 
 }  // namespace
 }  // namespace kinfuse::filters::testing

@@ -1,7 +1,7 @@
 # Filter plugins `model_ekf`, `gravity_ekf`, `mekf`, `gyro_integration`, `complementary`: the
 # maths in a static library that tests and benchmarks link directly, the registry in the module.
 add_library(kinfuse_filters_impl STATIC
-  src/common.cpp src/model_ekf.cpp src/mekf.cpp src/gyro_integration.cpp src/complementary.cpp)
+  src/common.cpp src/model_ekf.cpp src/mekf.cpp src/gyro_integration.cpp src/complementary.cpp src/vqf.cpp)
 target_include_directories(kinfuse_filters_impl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(kinfuse_filters_impl PUBLIC kinfuse_sdk)
 set_target_properties(kinfuse_filters_impl PROPERTIES

@@ -7,6 +7,8 @@ add_executable(kinfuse_filters_tests
 target_include_directories(kinfuse_filters_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(kinfuse_filters_tests PRIVATE kinfuse_filters_impl GTest::gtest_main)
 kinfuse_warnings(kinfuse_filters_tests)
+target_sources(kinfuse_filters_tests PRIVATE test_vqf.cpp test_vqf_real_data.cpp)  # vqf (h3)
+target_compile_definitions(kinfuse_filters_tests PRIVATE KINFUSE_SHARED_DIR="${KINFUSE_SHARED_DIR}")
 gtest_discover_tests(kinfuse_filters_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 
 # Replaces the global operator new/delete with counting versions: its own executable.
@@ -15,4 +17,5 @@ target_include_directories(kinfuse_filters_alloc_tests PRIVATE ${CMAKE_CURRENT_S
 target_link_libraries(kinfuse_filters_alloc_tests PRIVATE kinfuse_filters_impl
   kinfuse_test_alloc_counter GTest::gtest_main)
 kinfuse_warnings(kinfuse_filters_alloc_tests)
+target_sources(kinfuse_filters_alloc_tests PRIVATE test_vqf_no_allocation.cpp)  # vqf (h3)
 gtest_discover_tests(kinfuse_filters_alloc_tests DISCOVERY_TIMEOUT 60)

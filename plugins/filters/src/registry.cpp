@@ -4,6 +4,7 @@
 #include "kinfuse_filters/gyro_integration.hpp"
 #include "kinfuse_filters/mekf.hpp"
 #include "kinfuse_filters/model_ekf.hpp"
+#include "kinfuse_filters/vqf.hpp"
 
 using kinfuse::filters::Complementary;
 using kinfuse::filters::GravityEkf;
@@ -24,4 +25,5 @@ KINFUSE_PLUGIN_LIBRARY(
                          "Strapdown gyroscope integration from the start-up orientation"),
     KINFUSE_PLUGIN_CLASS(Complementary, "complementary", kFilter, "1.0.0",
                          "Mahony's complementary filter (kp, ki), optional eq-2 dynamic "
-                         "compensation and heading-only magnetometer"));
+                         "compensation and heading-only magnetometer"),
+    KINFUSE_PLUGIN_CLASS(kinfuse::filters::Vqf, "vqf", kFilter, "1.0.0", "VQF-class filter (Laidig & Seel 2023): inclination from the accelerometer low-passed in an almost inertial frame, heading-only magnetometer with disturbance rejection, gyro-bias Kalman filter in motion and at rest"));

@@ -1,0 +1,182 @@
+// Plugin `vqf`: a VQF-class orientation filter, this project's own implementation of the algorithm
+// published by D. Laidig and T. Seel, "VQF: Highly accurate IMU orientation estimation with bias
+// estimation and magnetic disturbance rejection", Information Fusion 91, 2023 (doi
+// 10.1016/j.inffus.2022.10.014), with the paper's default parameters. Frames as everywhere in
+// kinfuse: E is Y up, E_q maps segment-frame vectors into E.
+//
+// The estimate is factorised as E_q = R_Y(delta) ⊗ q_acc ⊗ q_gyr:
+//  - q_gyr (S -> I): strapdown integration of the bias-corrected gyroscope, q_gyr ⊗ exp((w-b) dt);
+//    I is an almost inertial frame (it drifts only with the residual gyro bias);
+//  - the accelerometer is rotated into I (I_a = q_gyr S_a q_gyr*), low-passed there by a
+//    second-order Butterworth filter of time constant tau_acc (cut-off sqrt(2)/(2 pi tau_acc)),
+//    rotated on by q_acc, and q_acc is corrected by the smallest rotation that brings that
+//    direction onto +Y (inclination correction; translational accelerations average out in I);
+//  - delta: heading offset about the vertical, driven toward the heading of the magnetometer's
+//    horizontal part (in the frame of R_Y(0) ⊗ q_acc ⊗ q_gyr) by a first-order filter of time
+//    constant tau_mag: the magnetometer never changes the inclination;
+//  - magnetic disturbance rejection: norm and dip of the field (low-passed over mag_current_tau)
+//    are compared with a reference (norm within mag_norm_th, dip within mag_dip_th); the
+//    reference is first the still period's field, then learned while the field is undisturbed
+//    (mag_ref_tau) and replaced by a candidate that stayed steady for mag_new_time during motion
+//    (re-acquisition after a lasting change); while disturbed the heading is not corrected for
+//    up to mag_max_rejection_time, after that with the gain divided by mag_rejection_factor;
+//  - gyro bias b (S frame): a 3-state Kalman filter, at rest with the low-passed gyroscope as the
+//    measurement, in motion with the inclination correction rate against the low-passed
+//    rotation (horizontal components; the vertical one only forgets slowly toward zero);
+//  - rest: |w - LP(w)| < rest_th_gyr, |a - LP(a)| < rest_th_acc and |LP(w)| < bias_clip for
+//    rest_min_t (low-pass time constant rest_filter_tau).
+// Start-up: E_q(0) from the still period (eq 13, or still.q0), the filters' states at their
+// steady state for the still means, the bias at the still-period mean (use_startup_bias).
+// Chain use (`compensate_a1`, on by default): when the input has a known entry-point acceleration
+// (a1_known), the modelled part of eq 2, q* E_a1 q + w x (w x r1) + w_dot x r1 (segment frame,
+// w_dot from the differentiated gyroscope), is subtracted from the accelerometer before it is
+// filtered, so that what remains is -S_g. For a free base (a1_known false) the raw sample is used.
+// covariance(): 4x4, state order [b_x, b_y, b_z, heading]: the Kalman covariance of the gyro-bias
+// estimate b (S frame, (rad/s)^2) and, in the last diagonal entry, a bound on the heading
+// variance (rad^2): its standard deviation grows by the vertical bias uncertainty times dt while
+// the heading is not corrected and relaxes toward heading_sigma_mag with the heading gain when it
+// is. Off-diagonal entries between bias and heading are zero.
+// Flags: kMagDisturbed while the field is rejected; kAtRest while rest is detected; missing or
+// non-finite samples as the other plugins (kGyrMissing, kAccMissing, kMagMissing, kBadTimeStep);
+// kReinitialised if the state became non-finite and was restarted from the current samples.
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "kinfuse/filter.hpp"
+#include "kinfuse/params.hpp"
+
+namespace kinfuse::filters {
+
+namespace vqf_detail {
+
+/// Coefficients of a second-order Butterworth low-pass (bilinear transform), direct form II
+/// transposed: y = b0 x + s1, s1 <- b1 x - a1 y + s2, s2 <- b2 x - a2 y.
+struct Butter2 {
+  double b0 = 1.0, b1 = 0.0, b2 = 0.0, a1 = 0.0, a2 = 0.0;
+  double tau = 0.0, dt = 0.0;  ///< the time constant and time step they were made for, s
+  /// Designs for time constant tau (cut-off sqrt(2)/(2 pi tau)) at time step dt.
+  void design(double tau_s, double dt_s);
+};
+
+/// The state of one Butterworth filter on a fixed-size Eigen object T.
+template <class T>
+struct Butter2State {
+  T s1 = T::Zero();
+  T s2 = T::Zero();
+  /// Sets the state so that the output stays at x0 for a constant input x0.
+  void settle(const Butter2& c, const T& x0) {
+    s2 = (c.b2 - c.a2) * x0;
+    s1 = (c.b1 - c.a1) * x0 + s2;
+  }
+  /// Filters one sample.
+  T step(const Butter2& c, const T& x) {
+    const T y = c.b0 * x + s1;
+    s1 = c.b1 * x - c.a1 * y + s2;
+    s2 = c.b2 * x - c.a2 * y;
+    return y;
+  }
+};
+
+}  // namespace vqf_detail
+
+/// The VQF-class filter (see the file comment).
+class Vqf final : public Filter {
+ public:
+  /// Builds from validated parameters (see parameters()).
+  explicit Vqf(const Params& params);
+  /// The parameter declaration (the paper's defaults).
+  static std::vector<ParamSpec> parameters();
+
+  void initialise(const StillPeriod& still) override;
+  const SegmentEstimate& step(const FilterInput& in) override;
+  const SegmentEstimate& estimate() const override { return estimate_; }
+  Eigen::Map<const Eigen::MatrixXd> covariance() const override {
+    return Eigen::Map<const Eigen::MatrixXd>(P_.data(), 4, 4);
+  }
+  Vec3 earth_field() const override { return field_earth_; }
+  bool uses_magnetometer() const override { return use_mag_; }
+
+  /// The gyro-bias estimate b, rad/s, segment frame.
+  const Vec3& gyro_bias() const { return bias_; }
+  /// The heading offset delta about E's Y axis, rad.
+  double heading_offset() const { return delta_; }
+  /// True while rest is detected.
+  bool at_rest() const { return rest_; }
+  /// True while the field is classed as disturbed.
+  bool mag_disturbed() const { return mag_disturbed_; }
+  /// The current reference norm of the field (same unit as S_B) and dip angle (rad, + up).
+  double mag_ref_norm() const { return mag_ref_norm_; }
+  double mag_ref_dip() const { return mag_ref_dip_; }
+  /// The inclination-only part of the estimate, q_acc ⊗ q_gyr (S -> E before the heading).
+  Quat quat_6d() const { return q_acc_ * q_gyr_; }
+
+ private:
+  using Mat4 = Eigen::Matrix<double, 4, 4>;
+  using Vec9 = Eigen::Matrix<double, 9, 1>;
+  using Vec2 = Eigen::Matrix<double, 2, 1>;
+
+  void update_coefficients(double dt);
+  void restart(const Vec3& acc, const Vec3& mag, const Quat& q0);
+  void update_rest(const Vec3& gyr, const Vec3* acc, double dt);
+  void update_acc(const Vec3& acc, double dt, FilterDiagnostics& diag);
+  void update_bias(const Vec3& acc_earth, double dt);
+  void update_mag(const Vec3& mag, double gyr_norm, double dt, FilterDiagnostics& diag);
+
+  // Parameters (SI units inside).
+  double tau_acc_, tau_mag_;
+  bool motion_bias_, rest_bias_, mag_rejection_, use_mag_, use_startup_bias_, compensate_a1_;
+  double bias_sigma_init_, bias_forgetting_time_, bias_clip_, bias_sigma_motion_;
+  double bias_vertical_forgetting_, bias_sigma_rest_;
+  double rest_min_t_, rest_filter_tau_, rest_th_gyr_, rest_th_acc_;
+  double mag_current_tau_, mag_ref_tau_, mag_norm_th_, mag_dip_th_, mag_new_time_;
+  double mag_new_first_time_, mag_new_min_gyr_, mag_min_undisturbed_time_;
+  double mag_max_rejection_time_, mag_rejection_factor_, heading_sigma_mag_;
+
+  // Time-step dependent coefficients (recomputed only when dt changes).
+  vqf_detail::Butter2 acc_coef_, rest_coef_, mag_coef_;
+  double k_mag_ = 0.0, k_mag_ref_ = 0.0;
+  double bias_v_ = 0.0, bias_w_motion_ = 0.0, bias_w_vertical_ = 0.0, bias_w_rest_ = 0.0;
+  double bias_p0_ = 0.0;
+
+  // State.
+  bool initialised_ = false;
+  Quat q_gyr_ = Quat::Identity();  // S -> I
+  Quat q_acc_ = Quat::Identity();  // I -> E before the heading offset
+  double delta_ = 0.0;             // heading offset about Y, rad
+  Quat q_ = Quat::Identity();      // E_q
+  vqf_detail::Butter2State<Vec3> acc_lp_state_;
+  Vec3 acc_lp_ = Vec3::Zero();  // the low-passed I_a
+  Vec3 bias_ = Vec3::Zero();
+  Mat3 bias_P_ = Mat3::Zero();
+  vqf_detail::Butter2State<Vec9> R_lp_state_;
+  vqf_detail::Butter2State<Vec2> bias_lp_state_;
+  Vec2 bias_earth_lp_ = Vec2::Zero();
+  Mat3 R_lp_ = Mat3::Identity();
+  // Rest detection.
+  vqf_detail::Butter2State<Vec3> rest_gyr_state_, rest_acc_state_;
+  Vec3 rest_gyr_lp_ = Vec3::Zero();
+  double rest_t_ = 0.0;
+  bool rest_ = false;
+  // Magnetometer.
+  Vec3 field_earth_{kMissing, kMissing, kMissing};
+  double heading_ref_ = 0.0;  // heading of E_B's horizontal part, rad
+  vqf_detail::Butter2State<Vec2> mag_lp_state_;  // norm and dip, low-passed over mag_current_tau
+  double mag_norm_lp_ = 0.0, mag_dip_lp_ = 0.0;
+  double mag_ref_norm_ = 0.0, mag_ref_dip_ = 0.0;
+  double mag_cand_norm_ = -1.0, mag_cand_dip_ = 0.0, mag_cand_t_ = 0.0;
+  double mag_undisturbed_t_ = 0.0, mag_reject_t_ = 0.0;
+  bool mag_disturbed_ = false, mag_lp_started_ = false;
+  double heading_sigma_ = 0.0;  // the heading-uncertainty bound, rad
+  // Angular acceleration for the eq-2 compensation (three-point backward difference).
+  Vec3 w_prev1_ = Vec3::Zero(), w_prev2_ = Vec3::Zero(), omega_dot_ = Vec3::Zero();
+  double dt_prev_ = 0.0;
+  int w_count_ = 0;
+  Vec3 last_w_ = Vec3::Zero();  // the last valid bias-corrected rate
+
+  Mat4 P_ = Mat4::Zero();
+  SegmentEstimate estimate_;
+};
+
+}  // namespace kinfuse::filters

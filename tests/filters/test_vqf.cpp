@@ -1,0 +1,325 @@
+// The `vqf` filter on analytic motions with known answers: constant rotation, rest with a gyro
+// bias, motion bias estimation, a magnetic disturbance switched on and off, a lasting change of
+// the field (re-acquisition), sustained translational acceleration, the eq-2 compensation for
+// chain use, start-up (eq 13), NaN robustness and the covariance it exposes.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <Eigen/Eigenvalues>
+#include <functional>
+#include <random>
+
+#include "kinfuse/errors.hpp"
+#include "kinfuse/kinematics.hpp"
+#include "kinfuse_filters/vqf.hpp"
+
+namespace kinfuse::filters {
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+const Vec3 kField(20.0, -40.0, 0.0);  // E_B, uT: horizontal part along +X, dipping down
+
+Vqf make_vqf(std::vector<std::pair<std::string, ParamValue>> set = {}) {
+  Params p = defaults("test", Vqf::parameters());
+  for (auto& [k, v] : set) p.set(k, v);
+  return Vqf(p);
+}
+
+// The still period of a body at rest in orientation q (exact samples).
+StillPeriod still_at(const Quat& q, const Vec3& gyro_bias = Vec3::Zero()) {
+  StillPeriod s;
+  s.acc = rotate_inverse(q, Vec3(0.0, kGravity, 0.0));
+  s.mag = rotate_inverse(q, kField);
+  s.gyr = gyro_bias;
+  s.duration = 1.0;
+  return s;
+}
+
+// Exact samples of orientation q with E-frame linear acceleration a_lin, rate w (S frame).
+FilterInput sample(const Quat& q, const Vec3& w, const Vec3& a_lin = Vec3::Zero(),
+                   const Vec3& field = kField) {
+  FilterInput in;
+  in.dt = 0.01;
+  in.gyr = w;
+  in.acc = rotate_inverse(q, a_lin - gravity_earth());
+  in.mag = rotate_inverse(q, field);
+  in.a1_known = false;
+  return in;
+}
+
+// Inclination error: angle between the true and estimated vertical in S, deg.
+double inclination_error_deg(const Quat& q_true, const Quat& q_est) {
+  const Vec3 a = rotate_inverse(q_true, Vec3::UnitY());
+  const Vec3 b = rotate_inverse(q_est, Vec3::UnitY());
+  return std::atan2(a.cross(b).norm(), a.dot(b)) / kDeg;
+}
+
+// Heading error: twist about E's Y of q_true q_est*, deg.
+double heading_error_deg(const Quat& q_true, const Quat& q_est) {
+  const Quat d = (q_true * q_est.conjugate()).normalized();
+  return std::abs(2.0 * std::atan2(d.y(), d.w())) / kDeg;
+}
+
+const Quat kTilted = Quat(Eigen::AngleAxisd(0.4, Vec3(1.0, 0.3, -0.5).normalized())).normalized();
+
+TEST(Vqf, StartupIsEq13AndStepBeforeInitialiseThrows) {
+  Vqf f = make_vqf();
+  EXPECT_THROW(f.step(sample(kTilted, Vec3::Zero())), UsageError);
+  f.initialise(still_at(kTilted));
+  EXPECT_LT(angle_between(f.estimate().q, kTilted) / kDeg, 1e-6);
+  EXPECT_LT(angle_between(f.estimate().q, startup_orientation(still_at(kTilted).acc,
+                                                               still_at(kTilted).mag)),
+            1e-9);
+  EXPECT_NEAR((f.earth_field() - kField).norm(), 0.0, 1e-9);
+  StillPeriod bad = still_at(kTilted);
+  bad.acc.x() = kMissing;
+  EXPECT_THROW(f.initialise(bad), DataError);
+}
+
+TEST(Vqf, ConstantRotationTrackedWithinATenthDegreeOverOneMinute) {
+  Vqf f = make_vqf();
+  f.initialise(still_at(kTilted));
+  const Vec3 w = Vec3(0.3, -0.8, 0.5);  // rad/s, about 55 deg/s
+  double worst = 0.0;
+  for (int k = 1; k <= 6000; ++k) {
+    const Quat q = kTilted * Quat(Eigen::AngleAxisd(w.norm() * 0.01 * k, w.normalized()));
+    const SegmentEstimate& e = f.step(sample(q, w));
+    worst = std::max(worst, angle_between(e.q, q) / kDeg);
+    EXPECT_FALSE(e.diagnostics.flags.has(FilterFlag::kMagDisturbed));
+    EXPECT_FALSE(e.diagnostics.flags.has(FilterFlag::kAtRest));
+  }
+  EXPECT_LT(worst, 0.1);
+  EXPECT_LT(f.gyro_bias().norm() / kDeg, 0.01);  // no bias invented
+}
+
+TEST(Vqf, StillWithGyroBiasDetectsRestAndBiasConverges) {
+  Vqf f = make_vqf({{"use_startup_bias", false}});
+  const Vec3 bias = Vec3(0.4, -0.3, 0.5) * kDeg;
+  f.initialise(still_at(kTilted, bias));
+  EXPECT_TRUE(f.gyro_bias().isZero());
+  double first_rest_t = -1.0;
+  for (int k = 1; k <= 3000; ++k) {
+    FilterInput in = sample(kTilted, bias);
+    const SegmentEstimate& e = f.step(in);
+    if (first_rest_t < 0.0 && e.diagnostics.flags.has(FilterFlag::kAtRest)) first_rest_t = 0.01 * k;
+  }
+  // Rest after rest_min_t = 1.5 s of still samples (not before), bias to 0.01 deg/s in 30 s.
+  EXPECT_NEAR(first_rest_t, 1.5, 0.02);
+  EXPECT_TRUE(f.at_rest());
+  EXPECT_LT((f.gyro_bias() - bias).norm() / kDeg, 0.01);
+  EXPECT_LT(angle_between(f.estimate().q, kTilted) / kDeg, 0.3);
+  // Then motion: rest ends at once.
+  const Vec3 w(0.0, 1.0, 0.0);
+  const SegmentEstimate& e = f.step(sample(kTilted, w + bias));
+  EXPECT_FALSE(e.diagnostics.flags.has(FilterFlag::kAtRest));
+}
+
+TEST(Vqf, HorizontalGyroBiasEstimatedInMotion) {
+  // Rotation at 30 deg/s about E's vertical, bias in the sensor's X and Z (horizontal in E):
+  // no rest, so only the motion bias estimation can find it.
+  Vqf f = make_vqf({{"use_startup_bias", false}});
+  const Vec3 bias = Vec3(0.6, 0.0, -0.4) * kDeg;
+  f.initialise(still_at(Quat::Identity()));
+  const Vec3 w(0.0, 30.0 * kDeg, 0.0);
+  double worst_incl_late = 0.0;
+  for (int k = 1; k <= 18000; ++k) {  // 3 minutes
+    const Quat q(Eigen::AngleAxisd(w.y() * 0.01 * k, Vec3::UnitY()));
+    const SegmentEstimate& e = f.step(sample(q, w + bias));
+    EXPECT_FALSE(e.diagnostics.flags.has(FilterFlag::kAtRest));
+    if (k > 12000) worst_incl_late = std::max(worst_incl_late, inclination_error_deg(q, e.q));
+  }
+  const Vec3 b = f.gyro_bias();
+  EXPECT_NEAR(b.x() / kDeg, 0.6, 0.1);
+  EXPECT_NEAR(b.z() / kDeg, -0.4, 0.1);
+  EXPECT_LT(worst_incl_late, 0.3);
+  // Without the motion bias estimation the same bias keeps the inclination off by degrees.
+  Vqf g = make_vqf({{"use_startup_bias", false}, {"motion_bias_estimation", false}});
+  g.initialise(still_at(Quat::Identity()));
+  double worst_without = 0.0;
+  for (int k = 1; k <= 18000; ++k) {
+    const Quat q(Eigen::AngleAxisd(w.y() * 0.01 * k, Vec3::UnitY()));
+    const SegmentEstimate& e = g.step(sample(q, w + bias));
+    if (k > 12000) worst_without = std::max(worst_without, inclination_error_deg(q, e.q));
+  }
+  EXPECT_GT(worst_without, 1.0);
+  EXPECT_TRUE(g.gyro_bias().isZero());
+}
+
+TEST(Vqf, MagneticDisturbanceRejectedWithBoundedHeadingUncertaintyAndReaccepted) {
+  // Slow rotation about the vertical; between 20 s and 40 s a nearby magnet adds a field that
+  // raises the norm by about 40% and turns the horizontal part by about 40 deg.
+  double sigma_at_on = 0.0, sigma_end = 0.0;
+  auto run = [&](bool rejection, double* worst_heading, long* disturbed_steps,
+                 double* max_sigma_deg, double* reaccepted_after) {
+    Vqf f = make_vqf({{"mag_dist_rejection", rejection}});
+    f.initialise(still_at(Quat::Identity()));
+    const Vec3 w(0.0, 10.0 * kDeg, 0.0);
+    const Vec3 magnet(0.0, -10.0, -25.0);
+    *worst_heading = 0.0;
+    *disturbed_steps = 0;
+    *max_sigma_deg = 0.0;
+    *reaccepted_after = -1.0;
+    for (int k = 1; k <= 6000; ++k) {
+      const double t = 0.01 * k;
+      const Quat q(Eigen::AngleAxisd(w.y() * t, Vec3::UnitY()));
+      const bool on = t >= 20.0 && t < 40.0;
+      const SegmentEstimate& e = f.step(sample(q, w, Vec3::Zero(), on ? kField + magnet : kField));
+      const bool dist = e.diagnostics.flags.has(FilterFlag::kMagDisturbed);
+      *disturbed_steps += dist;
+      *worst_heading = std::max(*worst_heading, heading_error_deg(q, e.q));
+      EXPECT_LT(inclination_error_deg(q, e.q), 0.05);
+      const double sigma = std::sqrt(f.covariance()(3, 3)) / kDeg;
+      *max_sigma_deg = std::max(*max_sigma_deg, sigma);
+      if (k == 2000) sigma_at_on = sigma;
+      sigma_end = sigma;
+      if (t >= 40.0 && *reaccepted_after < 0.0 && !dist) *reaccepted_after = t - 40.0;
+      if (t >= 45.0) {
+        EXPECT_FALSE(dist) << t;
+      }
+    }
+  };
+  double worst, sigma, back;
+  long disturbed;
+  run(true, &worst, &disturbed, &sigma, &back);
+  EXPECT_LT(worst, 0.5);                  // the magnet never reaches the heading
+  EXPECT_GT(disturbed, 1950);             // rejected for (nearly) all of the 20 s ...
+  EXPECT_LT(disturbed, 2000 + 60);        // ... and accepted again within 0.6 s after it
+  EXPECT_GE(back, 0.0);
+  EXPECT_LT(back, 0.6);
+  // Heading uncertainty: grows while rejected, by at most bias_sigma_init (0.5 deg/s) x 20 s
+  // (the vertical bias is not observable in this motion, so its variance stays near the
+  // initial one), and shrinks again once the field is used.
+  EXPECT_GT(sigma - sigma_at_on, 5.0);
+  EXPECT_LE(sigma - sigma_at_on, 0.5 * (20.0 + 0.6));  // 20 s + re-acceptance
+  EXPECT_LT(sigma_end, sigma - 5.0);
+  // Without rejection the same magnet turns the heading by many degrees: the test can fail.
+  run(false, &worst, &disturbed, &sigma, &back);
+  EXPECT_GT(worst, 5.0);
+  EXPECT_EQ(disturbed, 0);
+}
+
+TEST(Vqf, LastingFieldChangeInMotionBecomesTheNewReference) {
+  // From 10 s on the field is 30% weaker for good (a new room); the body turns at 40 deg/s.
+  Vqf f = make_vqf();
+  f.initialise(still_at(Quat::Identity()));
+  const Vec3 w(0.0, 40.0 * kDeg, 0.0);
+  double accepted_at = -1.0;
+  for (int k = 1; k <= 6000; ++k) {
+    const double t = 0.01 * k;
+    const Quat q(Eigen::AngleAxisd(w.y() * t, Vec3::UnitY()));
+    const SegmentEstimate& e = f.step(sample(q, w, Vec3::Zero(), t >= 10.0 ? 0.7 * kField : kField));
+    const bool dist = e.diagnostics.flags.has(FilterFlag::kMagDisturbed);
+    if (t > 10.1 && t < 29.9) {
+      EXPECT_TRUE(dist) << t;
+    }
+    if (t > 10.1 && accepted_at < 0.0 && !dist) accepted_at = t;
+    EXPECT_LT(heading_error_deg(q, e.q), 0.5);
+  }
+  // Accepted after mag_new_time = 20 s of steady field in motion.
+  EXPECT_NEAR(accepted_at, 30.0, 0.2);
+  EXPECT_NEAR(f.mag_ref_norm(), 0.7 * kField.norm(), 0.01 * kField.norm());
+}
+
+TEST(Vqf, SustainedTranslationalAccelerationDoesNotTilt) {
+  // Fixed orientation, horizontal back-and-forth acceleration of 5 m/s^2 and 3 m/s^2 (two axes)
+  // at 0.5 and 1 Hz for a minute. The second-order low-pass in I (cut-off 0.075 Hz) attenuates
+  // it by about (0.075/f)^2: 0.64 deg at 0.5 Hz, 0.16 deg at 1 Hz once the onset has passed.
+  for (double hz : {0.5, 1.0}) {
+    Vqf f = make_vqf();
+    f.initialise(still_at(kTilted));
+    double worst = 0.0;
+    for (int k = 1; k <= 6000; ++k) {
+      const double t = 0.01 * k;
+      const Vec3 a(5.0 * std::sin(2.0 * M_PI * hz * t), 0.0, 3.0 * std::cos(2.0 * M_PI * hz * t));
+      const SegmentEstimate& e = f.step(sample(kTilted, Vec3::Zero(), a));
+      if (t > 15.0) worst = std::max(worst, inclination_error_deg(kTilted, e.q));
+    }
+    // A gravity-direction filter would tilt by up to atan(5/9.81) = 27 deg.
+    EXPECT_LT(worst, hz < 0.75 ? 0.8 : 0.25) << hz;
+    EXPECT_GT(worst, hz < 0.75 ? 0.3 : 0.05) << hz;  // the attenuation, not a frozen estimate
+  }
+}
+
+TEST(Vqf, KnownEntryPointAccelerationIsSubtractedByEq2) {
+  // The body turns at 2 rad/s about the vertical through a pivot 0.5 m from the IMU (r1 along
+  // S's X), and the pivot itself accelerates horizontally at 2 m/s^2 (E_a1, known to the chain).
+  // The accelerometer sees a1 + w x (w x r1) (2 m/s^2 centripetal) - g.
+  auto run = [](bool compensate, bool known) {
+    Vqf f = make_vqf({{"compensate_a1", compensate}});
+    f.initialise(still_at(Quat::Identity()));
+    const Vec3 w(0.0, 2.0, 0.0);
+    const Vec3 r1(0.5, 0.0, 0.0);
+    const Vec3 a1(2.0, 0.0, 0.0);
+    double worst = 0.0;
+    for (int k = 1; k <= 3000; ++k) {
+      const double t = 0.01 * k;
+      const Quat q(Eigen::AngleAxisd(w.y() * t, Vec3::UnitY()));
+      FilterInput in = sample(q, w);
+      in.acc = accelerometer_model(q, a1, w, Vec3::Zero(), r1);
+      in.a1_earth = a1;
+      in.a1_known = known;
+      in.r1 = r1;
+      const SegmentEstimate& e = f.step(in);
+      if (t > 2.0) worst = std::max(worst, inclination_error_deg(q, e.q));
+    }
+    return worst;
+  };
+  EXPECT_LT(run(true, true), 0.1);
+  EXPECT_GT(run(false, true), 5.0);  // uncompensated: the centripetal term tilts it
+  EXPECT_GT(run(true, false), 5.0);  // a free base (a1 unknown) takes the raw sample
+}
+
+TEST(Vqf, NonFiniteSamplesAreFlaggedAndNeverReachTheState) {
+  Vqf f = make_vqf();
+  f.initialise(still_at(kTilted));
+  const Vec3 w(0.2, 0.5, -0.3);
+  std::mt19937 rng(3);
+  double t = 0.0;  // the truth advances only over the steps the filter can take
+  for (int k = 1; k <= 4000; ++k) {
+    const int which = (k + 10) % 23;  // a few valid samples first (the rate is held over gaps)
+    const bool dt_bad = which == 4 || which == 5;
+    const Quat q = kTilted * Quat(Eigen::AngleAxisd(w.norm() * (t + 0.01), w.normalized()));
+    if (!dt_bad) t += 0.01;
+    FilterInput in = sample(q, w);
+    const double bad = (rng() % 2) ? kMissing : std::numeric_limits<double>::infinity();
+    if (which == 1) in.gyr.y() = bad;
+    if (which == 2) in.acc.z() = bad;
+    if (which == 3) in.mag.x() = bad;
+    if (which == 4) in.dt = bad;
+    if (which == 5) in.dt = -0.01;
+    if (which == 6) in.mag.setZero();
+    if (which == 7) in.r1.x() = bad;
+    const SegmentEstimate& e = f.step(in);
+    const FilterFlags fl = e.diagnostics.flags;
+    EXPECT_EQ(fl.has(FilterFlag::kGyrMissing), which == 1);
+    EXPECT_EQ(fl.has(FilterFlag::kAccMissing), which == 2 || which == 7);
+    EXPECT_EQ(fl.has(FilterFlag::kMagMissing), which == 3 || which == 6);
+    EXPECT_EQ(fl.has(FilterFlag::kBadTimeStep), which == 4 || which == 5);
+    EXPECT_FALSE(fl.has(FilterFlag::kReinitialised));
+    ASSERT_TRUE(e.q.coeffs().allFinite());
+    ASSERT_TRUE(f.covariance().allFinite());
+    if (dt_bad) continue;  // a skipped step
+    EXPECT_LT(angle_between(e.q, q) / kDeg, 0.1) << k;
+  }
+}
+
+TEST(Vqf, CovarianceIsBiasBlockPlusHeadingBound) {
+  Vqf f = make_vqf();
+  f.initialise(still_at(kTilted));
+  auto P = f.covariance();
+  ASSERT_EQ(P.rows(), 4);
+  ASSERT_EQ(P.cols(), 4);
+  // Start: bias_sigma_init^2 on the bias diagonal, heading_sigma_mag^2 for the heading.
+  EXPECT_NEAR(P(0, 0), std::pow(0.5 * kDeg, 2), 1e-12);
+  EXPECT_NEAR(P(3, 3), std::pow(1.0 * kDeg, 2), 1e-12);
+  for (int k = 0; k < 1000; ++k) f.step(sample(kTilted, Vec3::Zero()));
+  const Eigen::Matrix4d Pm = f.covariance();
+  EXPECT_LT((Pm - Pm.transpose()).norm(), 1e-15);
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> eig(Pm);
+  EXPECT_GT(eig.eigenvalues().minCoeff(), 0.0);
+  EXPECT_LT(Pm(0, 0), std::pow(0.5 * kDeg, 2));  // rest has shrunk the bias variance
+  EXPECT_NEAR(f.estimate().diagnostics.covariance_trace, Pm.trace(), 1e-15);
+}
+
+}  // namespace
+}  // namespace kinfuse::filters
