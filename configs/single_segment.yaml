@@ -2,9 +2,16 @@
 # recordings (IMU source `imu`). The IMU source is not fixed here: give it per run, e.g.
 #   kinfuse run --config configs/single_segment.yaml --set body.imu=stick ...
 # or in <trial>_description.yaml: `segments: {body: {imu: stick}}`.
-# The segment is a free base (no contact point): its filter runs without a1 (a1_known = false),
-# which for model_ekf means the accelerometer is taken as gravity plus noise
-# (filter_params.free_base_acc_noise).
+# The segment is a free base (no contact point): its filter runs without a1 (a1_known = false).
+# Filter: `vqf` with the published defaults of Laidig & Seel (2023), the best single-IMU filter
+# measured here (docs/real_data_single_imu.md): the accelerometer is low-passed in an almost
+# inertial frame, so translational acceleration does not tilt the estimate, the magnetometer
+# corrects the heading only and is rejected while disturbed, and the gyro bias is estimated.
+# The paper's formulation (Slajpah et al. 2014, the 18-state EKF, accelerometer as gravity plus
+# filter_params.free_base_acc_noise for a free base, eq-14 magnetometer) stays available as the
+# named variant `paper`:
+#   kinfuse run --config configs/single_segment.yaml --set body.filter=model_ekf ...
+#   kinfuse compare --variant paper=configs/single_segment.yaml,*.filter=model_ekf ...
 kinfuse_topology: 1          # schema version (required, 1)
 name: single_segment
 description: "One free rigid body with one IMU"
@@ -26,7 +33,7 @@ segments:
     model_params:
       q_si: [1, 0, 0, 0]     # IMU -> segment quaternion w x y z: segment frame = IMU frame
       points: {imu_centre: [0.0, 0.0, 0.0]}   # one named point (rigid requires one), m
-    filter: model_ekf        # Filter plugin
-    filter_params: {}        # its parameters (defaults: `kinfuse plugins show model_ekf`)
+    filter: vqf              # Filter plugin
+    filter_params: {}        # its parameters (defaults: `kinfuse plugins show vqf`)
 
 joints: []                   # none

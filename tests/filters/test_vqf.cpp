@@ -4,8 +4,8 @@
 // chain use, start-up (eq 13), NaN robustness and the covariance it exposes.
 #include <gtest/gtest.h>
 
-#include <cmath>
 #include <Eigen/Eigenvalues>
+#include <cmath>
 #include <functional>
 #include <random>
 
@@ -67,8 +67,8 @@ TEST(Vqf, StartupIsEq13AndStepBeforeInitialiseThrows) {
   EXPECT_THROW(f.step(sample(kTilted, Vec3::Zero())), UsageError);
   f.initialise(still_at(kTilted));
   EXPECT_LT(angle_between(f.estimate().q, kTilted) / kDeg, 1e-6);
-  EXPECT_LT(angle_between(f.estimate().q, startup_orientation(still_at(kTilted).acc,
-                                                               still_at(kTilted).mag)),
+  EXPECT_LT(angle_between(f.estimate().q,
+                          startup_orientation(still_at(kTilted).acc, still_at(kTilted).mag)),
             1e-9);
   EXPECT_NEAR((f.earth_field() - kField).norm(), 0.0, 1e-9);
   StillPeriod bad = still_at(kTilted);
@@ -181,9 +181,9 @@ TEST(Vqf, MagneticDisturbanceRejectedWithBoundedHeadingUncertaintyAndReaccepted)
   double worst, sigma, back;
   long disturbed;
   run(true, &worst, &disturbed, &sigma, &back);
-  EXPECT_LT(worst, 0.5);                  // the magnet never reaches the heading
-  EXPECT_GT(disturbed, 1950);             // rejected for (nearly) all of the 20 s ...
-  EXPECT_LT(disturbed, 2000 + 60);        // ... and accepted again within 0.6 s after it
+  EXPECT_LT(worst, 0.5);            // the magnet never reaches the heading
+  EXPECT_GT(disturbed, 1950);       // rejected for (nearly) all of the 20 s ...
+  EXPECT_LT(disturbed, 2000 + 60);  // ... and accepted again within 0.6 s after it
   EXPECT_GE(back, 0.0);
   EXPECT_LT(back, 0.6);
   // Heading uncertainty: grows while rejected, by at most bias_sigma_init (0.5 deg/s) x 20 s
@@ -207,7 +207,8 @@ TEST(Vqf, LastingFieldChangeInMotionBecomesTheNewReference) {
   for (int k = 1; k <= 6000; ++k) {
     const double t = 0.01 * k;
     const Quat q(Eigen::AngleAxisd(w.y() * t, Vec3::UnitY()));
-    const SegmentEstimate& e = f.step(sample(q, w, Vec3::Zero(), t >= 10.0 ? 0.7 * kField : kField));
+    const SegmentEstimate& e =
+        f.step(sample(q, w, Vec3::Zero(), t >= 10.0 ? 0.7 * kField : kField));
     const bool dist = e.diagnostics.flags.has(FilterFlag::kMagDisturbed);
     if (t > 10.1 && t < 29.9) {
       EXPECT_TRUE(dist) << t;

@@ -33,8 +33,8 @@ TEST(VqfNoAllocation, StepAllocatesNothing) {
     in.dt = (k % 7 == 3) ? 0.013 : 0.01;
     in.gyr = w;
     in.acc = rotate_inverse(q, Vec3(0.0, kGravity, 0.0));
-    in.mag = rotate_inverse(q, (k > 2000 && k < 2300) ? Vec3(field + Vec3(0.0, -20.0, 30.0))
-                                                      : field);
+    in.mag =
+        rotate_inverse(q, (k > 2000 && k < 2300) ? Vec3(field + Vec3(0.0, -20.0, 30.0)) : field);
     in.r1 = Vec3(0.1, -0.2, 0.0);
     in.a1_known = (k % 11) != 0;
     in.a1_earth = Vec3(0.3, 0.0, -0.2);

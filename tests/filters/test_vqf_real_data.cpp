@@ -145,8 +145,8 @@ TEST_P(VqfBroad, MedianErrorWithinPublishedVqfAndInclinationBelowHalfDegree) {
   const Score s = run_trial(t.file, {});
   ASSERT_TRUE(std::isfinite(s.median_deg)) << "cannot read " << t.file;
   std::cout << "[ vqf ] " << t.file << ": median " << s.median_deg << " deg, inclination "
-            << s.inclination_deg << " deg, disturbed steps " << s.disturbed_steps
-            << ", rest steps " << s.rest_steps << "\n";
+            << s.inclination_deg << " deg, disturbed steps " << s.disturbed_steps << ", rest steps "
+            << s.rest_steps << "\n";
   EXPECT_LE(s.median_deg, t.bound_deg);
   EXPECT_LE(s.inclination_deg, 0.5);
 }

@@ -26,4 +26,7 @@ KINFUSE_PLUGIN_LIBRARY(
     KINFUSE_PLUGIN_CLASS(Complementary, "complementary", kFilter, "1.0.0",
                          "Mahony's complementary filter (kp, ki), optional eq-2 dynamic "
                          "compensation and heading-only magnetometer"),
-    KINFUSE_PLUGIN_CLASS(kinfuse::filters::Vqf, "vqf", kFilter, "1.0.0", "VQF-class filter (Laidig & Seel 2023): inclination from the accelerometer low-passed in an almost inertial frame, heading-only magnetometer with disturbance rejection, gyro-bias Kalman filter in motion and at rest"));
+    KINFUSE_PLUGIN_CLASS(kinfuse::filters::Vqf, "vqf", kFilter, "1.0.0",
+                         "VQF-class filter (Laidig & Seel 2023): accelerometer low-passed in an "
+                         "almost inertial frame, heading-only magnetometer with disturbance "
+                         "rejection, gyro-bias Kalman filter in motion and at rest"));

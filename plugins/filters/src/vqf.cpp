@@ -223,8 +223,7 @@ void Vqf::initialise(const StillPeriod& still) {
   } else {
     q0 = startup_orientation_gravity_only(still.acc);
   }
-  bias_ = (use_startup_bias_ && all_finite(still.gyr)) ? clip(still.gyr, bias_clip_)
-                                                       : Vec3::Zero();
+  bias_ = (use_startup_bias_ && all_finite(still.gyr)) ? clip(still.gyr, bias_clip_) : Vec3::Zero();
   restart(still.acc, have_mag ? still.mag : Vec3(kMissing, kMissing, kMissing), q0);
   rest_gyr_lp_ = all_finite(still.gyr) ? still.gyr : Vec3::Zero();
   initialised_ = true;
@@ -389,8 +388,8 @@ void Vqf::update_mag(const Vec3& mag, double gyr_norm, double dt, FilterDiagnost
       mag_cand_norm_ += k_mag_ref_ * (mag_norm_lp_ - mag_cand_norm_);
       mag_cand_dip_ += k_mag_ref_ * (mag_dip_lp_ - mag_cand_dip_);
       const bool first = mag_ref_norm_ <= 0.0;
-      if (mag_disturbed_ && (mag_cand_t_ >= mag_new_time_ ||
-                             (first && mag_cand_t_ >= mag_new_first_time_))) {
+      if (mag_disturbed_ &&
+          (mag_cand_t_ >= mag_new_time_ || (first && mag_cand_t_ >= mag_new_first_time_))) {
         mag_ref_norm_ = mag_cand_norm_;
         mag_ref_dip_ = mag_cand_dip_;
         mag_disturbed_ = false;
@@ -524,8 +523,8 @@ const SegmentEstimate& Vqf::step(const FilterInput& in) {
   estimate_.omega_dot = omega_dot_;
   estimate_.specific_force =
       acc_ok ? in.acc
-             : Vec3(transfer_acceleration(rotate_inverse(q_, a1 - gravity_earth()), w,
-                                          omega_dot_, r1));
+             : Vec3(transfer_acceleration(rotate_inverse(q_, a1 - gravity_earth()), w, omega_dot_,
+                                          r1));
   return estimate_;
 }
 

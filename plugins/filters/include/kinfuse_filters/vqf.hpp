@@ -161,7 +161,7 @@ class Vqf final : public Filter {
   bool rest_ = false;
   // Magnetometer.
   Vec3 field_earth_{kMissing, kMissing, kMissing};
-  double heading_ref_ = 0.0;  // heading of E_B's horizontal part, rad
+  double heading_ref_ = 0.0;                     // heading of E_B's horizontal part, rad
   vqf_detail::Butter2State<Vec2> mag_lp_state_;  // norm and dip, low-passed over mag_current_tau
   double mag_norm_lp_ = 0.0, mag_dip_lp_ = 0.0;
   double mag_ref_norm_ = 0.0, mag_ref_dip_ = 0.0;
