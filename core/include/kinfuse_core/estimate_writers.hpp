@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -29,6 +30,8 @@ class EstimateCsvWriter : public OutputSink {
   void begin(const Chain& chain) override;
   void write(const ChainOutput& output) override;
   void finish() override;
+  /// Completes the file under its temporary name, for commit_together(); returns it.
+  AtomicFile& prepare();
   /// Header columns for a chain (for tests and readers).
   static std::vector<std::string> columns(const Chain& chain);
 
@@ -45,10 +48,14 @@ class MotWriter : public OutputSink {
   void begin(const Chain& chain) override;
   void write(const ChainOutput& output) override;
   void finish() override;
+  /// Writes the header and the spooled rows to the final file's temporary; returns it for
+  /// commit_together().
+  AtomicFile& prepare();
 
  private:
   std::filesystem::path path_;
   AtomicFile body_;
+  std::optional<AtomicFile> out_;
   std::vector<std::string> columns_;
   std::size_t rows_ = 0;
 };
@@ -61,23 +68,30 @@ class StoWriter : public OutputSink {
   void begin(const Chain& chain) override;
   void write(const ChainOutput& output) override;
   void finish() override;
+  /// Writes the header and the spooled rows to the final file's temporary; returns it for
+  /// commit_together().
+  AtomicFile& prepare();
 
  private:
   std::filesystem::path path_;
   AtomicFile body_;
+  std::optional<AtomicFile> out_;
   std::vector<std::string> columns_;
   std::size_t rows_ = 0;
   double t_first_ = 0.0, t_last_ = 0.0;
 };
 
 /// The three writers of `kinfuse run --out PREFIX` as one sink:
-/// PREFIX_estimates.csv, PREFIX.mot, PREFIX.sto. All three are committed only in finish().
+/// PREFIX_estimates.csv, PREFIX.mot, PREFIX.sto. All three are committed together in finish()
+/// (commit_together): a failure leaves the previous three files exactly as they were.
 class EstimateOutputs : public OutputSink {
  public:
   explicit EstimateOutputs(const std::string& prefix);
   void begin(const Chain& chain) override;
   void write(const ChainOutput& output) override;
   void finish() override;
+  /// finish() with fault injection (tests).
+  void finish(const CommitFaults* faults);
   /// The three target paths: PREFIX_estimates.csv, PREFIX.mot, PREFIX.sto.
   std::vector<std::filesystem::path> paths() const;
 

@@ -118,6 +118,10 @@ void EstimateCsvWriter::write(const ChainOutput& out) {
   std::fputc('\n', f);
 }
 
+AtomicFile& EstimateCsvWriter::prepare() {
+  return file_;
+}
+
 void EstimateCsvWriter::finish() {
   file_.commit();
 }
@@ -148,21 +152,25 @@ void MotWriter::write(const ChainOutput& out) {
   ++rows_;
 }
 
-void MotWriter::finish() {
+AtomicFile& MotWriter::prepare() {
   if (std::fflush(body_.stream()) != 0 || std::ferror(body_.stream())) {
     io_fail(body_.temporary(), "write");
   }
-  AtomicFile out(path_);
-  std::FILE* f = out.stream();
+  out_.emplace(path_);
+  std::FILE* f = out_->stream();
   std::fprintf(f, "%s\nversion=1\nnRows=%zu\nnColumns=%zu\ninDegrees=yes\nendheader\n",
                path_.stem().c_str(), rows_, columns_.size());
   for (std::size_t i = 0; i < columns_.size(); ++i) {
     std::fputs(columns_[i].c_str(), f);
     std::fputc(i + 1 < columns_.size() ? '\t' : '\n', f);
   }
-  copy_file_contents(body_.temporary(), f, out.temporary());
-  out.commit();
+  copy_file_contents(body_.temporary(), f, out_->temporary());
   body_.discard();
+  return *out_;
+}
+
+void MotWriter::finish() {
+  prepare().commit();
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -194,23 +202,27 @@ void StoWriter::write(const ChainOutput& out) {
   ++rows_;
 }
 
-void StoWriter::finish() {
+AtomicFile& StoWriter::prepare() {
   if (std::fflush(body_.stream()) != 0 || std::ferror(body_.stream())) {
     io_fail(body_.temporary(), "write");
   }
   const double rate =
       rows_ > 1 && t_last_ > t_first_ ? static_cast<double>(rows_ - 1) / (t_last_ - t_first_) : 0.0;
-  AtomicFile out(path_);
-  std::FILE* f = out.stream();
+  out_.emplace(path_);
+  std::FILE* f = out_->stream();
   std::fprintf(f, "DataRate=%.6f\nDataType=Quaternion\nversion=3\nOpenSimVersion=4.1\n", rate);
   std::fprintf(f, "nRows=%zu\nnColumns=%zu\nendheader\n", rows_, columns_.size());
   for (std::size_t i = 0; i < columns_.size(); ++i) {
     std::fputs(columns_[i].c_str(), f);
     std::fputc(i + 1 < columns_.size() ? '\t' : '\n', f);
   }
-  copy_file_contents(body_.temporary(), f, out.temporary());
-  out.commit();
+  copy_file_contents(body_.temporary(), f, out_->temporary());
   body_.discard();
+  return *out_;
+}
+
+void StoWriter::finish() {
+  prepare().commit();
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -235,21 +247,13 @@ void EstimateOutputs::write(const ChainOutput& out) {
 }
 
 void EstimateOutputs::finish() {
-  // All or nothing: if a later file fails, the ones already renamed are removed again.
-  const auto all = paths();
-  std::size_t done = 0;
-  try {
-    mot_.finish();
-    done = 1;
-    sto_.finish();
-    done = 2;
-    csv_.finish();
-  } catch (...) {
-    std::error_code ec;
-    if (done >= 1) std::filesystem::remove(all[1], ec);
-    if (done >= 2) std::filesystem::remove(all[2], ec);
-    throw;
-  }
+  finish(nullptr);
+}
+
+void EstimateOutputs::finish(const CommitFaults* faults) {
+  // All or nothing, and the previous set is kept until the new one is complete in place.
+  AtomicFile* const files[3] = {&csv_.prepare(), &mot_.prepare(), &sto_.prepare()};
+  commit_together(files, faults);
 }
 
 std::vector<std::filesystem::path> EstimateOutputs::paths() const {
