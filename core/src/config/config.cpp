@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "kinfuse/errors.hpp"
+#include "yaml_guard.hpp"
 
 namespace kinfuse::core {
 namespace {
@@ -91,7 +92,7 @@ void set_origin(RawValue& value, const std::string& where) {
 RawValue parse_config_text(std::string_view text, std::string_view name) {
   YAML::Node root;
   try {
-    root = YAML::Load(std::string(text));
+    root = load_yaml_bounded(text, name);  // alias expansion bounded (yaml_guard.hpp)
   } catch (const YAML::Exception& e) {
     throw DataError(location(name, e.mark) + ": YAML syntax error: " + e.msg);
   }
@@ -110,6 +111,10 @@ RawValue parse_config_text(std::string_view text, std::string_view name) {
 }
 
 RawValue load_config_file(const std::filesystem::path& path) {
+  std::error_code ec;  // #13: a folder opens as an empty stream on Linux
+  if (std::filesystem::is_directory(path, ec)) {
+    throw DataError(path.string() + ": is a directory, not a configuration file");
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) throw DataError(path.string() + ": cannot open the configuration file");
   std::ostringstream text;

@@ -1,0 +1,10 @@
+# Hardening tests (issue #13): bounded YAML, sensor ranges and filter recovery, plugin library
+# checks before dlopen, signals and the command line, and the inputs found by fuzzing
+# (fuzz/regressions, replayed through the same entry points as the fuzz targets).
+include(GoogleTest)
+
+add_executable(test_hardening test_yaml_guard.cpp)
+target_include_directories(test_hardening PRIVATE ${PROJECT_SOURCE_DIR}/core/src/chain)
+target_link_libraries(test_hardening PRIVATE kinfuse_core GTest::gtest_main)
+kinfuse_warnings(test_hardening)
+gtest_discover_tests(test_hardening DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
