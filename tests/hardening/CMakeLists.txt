@@ -3,8 +3,14 @@
 # (fuzz/regressions, replayed through the same entry points as the fuzz targets).
 include(GoogleTest)
 
-add_executable(test_hardening test_yaml_guard.cpp)
+add_executable(test_hardening test_yaml_guard.cpp test_filter_health.cpp)
 target_include_directories(test_hardening PRIVATE ${PROJECT_SOURCE_DIR}/core/src/chain)
 target_link_libraries(test_hardening PRIVATE kinfuse_core GTest::gtest_main)
+target_compile_definitions(test_hardening PRIVATE
+  KINFUSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  KINFUSE_PLUGIN_OUTPUT_DIR="${KINFUSE_PLUGIN_OUTPUT_DIR}"
+  KINFUSE_BINARY="$<TARGET_FILE:kinfuse>")
+add_dependencies(test_hardening kinfuse kinfuse_segments kinfuse_filters kinfuse_switching
+  kinfuse_csv_driver kinfuse_simulate)
 kinfuse_warnings(test_hardening)
 gtest_discover_tests(test_hardening DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

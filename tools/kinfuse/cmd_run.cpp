@@ -128,6 +128,12 @@ int cmd_run(int argc, char** argv) {
 
   const fs::path parent = fs::path(out).parent_path();
   if (!parent.empty()) fs::create_directories(parent);
+  for (const char* suffix : {"_estimates.csv", ".mot", ".sto"}) {  // #13: never the input
+    std::error_code ec;
+    if (fs::equivalent(out + suffix, recording, ec)) {
+      throw UsageError("--out " + out + " would overwrite the recording " + recording);
+    }
+  }
   core::EstimateOutputs outputs(out);
 
   ProgressLine progress(!quiet && ::isatty(STDERR_FILENO) != 0);
@@ -141,6 +147,13 @@ int cmd_run(int argc, char** argv) {
     throw;
   }
   progress.clear();
+  if (summary.out_of_range_samples > 0 || summary.reinitialisations > 0) {  // #13: never silent
+    std::fprintf(stderr,
+                 "kinfuse run: warning: %zu samples beyond the sensor ranges (made missing), %zu "
+                 "filter restarts after divergence (%zu samples), in %zu segments\n",
+                 summary.out_of_range_samples, summary.reinitialisations,
+                 summary.reinitialised_samples, summary.affected_segments);
+  }
   if (!quiet) {
     std::printf(
         "%s: %zu samples, %.2f s of recording, %zu root switches, %zu no-load samples, "

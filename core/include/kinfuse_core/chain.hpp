@@ -196,6 +196,10 @@ struct RunSummary {
   double wall_s = 0.0;              ///< wall time of the run (reading + stepping + sinks), s
   double step_wall_s = 0.0;         ///< wall time inside Chain::step only, s
   double realtime_factor = 0.0;     ///< duration_s / wall_s
+  std::size_t out_of_range_samples = 0;   ///< steps with a sample beyond its range (kOutOfRange)
+  std::size_t reinitialised_samples = 0;  ///< steps with a filter restarting (kReinitialised)
+  std::size_t reinitialisations = 0;      ///< filter divergences, each restarted once
+  std::size_t affected_segments = 0;      ///< segments with either flag at least once
 };
 
 /// Options of run_recording().

@@ -7,6 +7,7 @@
 
 #include "kinfuse/errors.hpp"
 #include "kinfuse/kinematics.hpp"
+#include "filter_guard.hpp"
 
 namespace kinfuse::core {
 namespace {
@@ -107,6 +108,7 @@ std::vector<StillPeriod> StillAccumulator::result() const {
 struct Chain::Impl {
   Topology topology;
   std::vector<SegmentRuntime> segments;
+  std::vector<FilterGuard> guards;  ///< per segment: range screen and restart (filter_guard.hpp)
   std::vector<JointRuntime> joints;
   std::vector<std::size_t> candidates;       ///< segment index of each root candidate
   std::vector<std::vector<WalkStep>> walks;  ///< one per candidate
@@ -248,7 +250,9 @@ void Chain::Impl::step_segment(const WalkStep& w, const Frame& frame, double dt)
   out.a1_earth[s] = in.a1_earth;
   out.a1_known[s] = in.a1_known ? 1 : 0;
   out.r1[s] = in.r1;
+  const FilterFlags screened = guards[s].screen(in);  // out-of-range samples made missing
   out.segments[s] = rt.filter->step(in);  // eq 11 (a1 into the segment frame) inside the filter
+  guards[s].check(*rt.filter, out.segments[s], in, screened);  // restart a diverged filter
 }
 
 Chain::Chain(const Topology& topology, const RecordingLayout& layout, PluginLoader& loader,
@@ -381,8 +385,11 @@ void Chain::initialise(const std::vector<StillPeriod>& still, double t_previous)
   for (std::size_t s = 0; s < still.size(); ++s) {
     if (!all_finite(still[s].acc) || still[s].acc.norm() < 1e-3) {
       const SegmentSpec& spec = m.topology.segments[s];
+      const bool zero = all_finite(still[s].acc);  // #13: all-zero is not "no finite sample"
       throw DataError("segment '" + spec.name + "'" + where_of(spec.where) + ": IMU '" + spec.imu +
-                      "' has no finite accelerometer sample in the initial still period (" +
+                      (zero ? "' reads an accelerometer of zero (no gravity: disconnected or "
+                              "not an accelerometer?) throughout the initial still period ("
+                            : "' has no finite accelerometer sample in the initial still period (") +
                       std::to_string(m.topology.startup.still_seconds) +
                       " s): cannot start up (eq 13)");
     }
@@ -412,6 +419,7 @@ void Chain::initialise(const std::vector<StillPeriod>& still, double t_previous)
         clinical_joint_angles(m.out.segments[static_cast<std::size_t>(jr.proximal)].q,
                               m.out.segments[static_cast<std::size_t>(jr.distal)].q, jr.signs);
   }
+  m.guards.assign(m.segments.size(), FilterGuard{});
   m.t_previous = t_previous;
   m.last_root = -1;
   m.initialised = true;

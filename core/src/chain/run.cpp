@@ -3,6 +3,7 @@
 
 #include "kinfuse/errors.hpp"
 #include "kinfuse_core/chain.hpp"
+#include "filter_guard.hpp"
 
 namespace kinfuse::core {
 
@@ -38,6 +39,7 @@ RunSummary run_recording(Chain& chain, SensorDriver& driver, OutputSink& sink,
   chain.initialise(still.result(), t_first - dt0);
 
   sink.begin(chain);
+  HealthTally health(chain.segment_count());  // out-of-range and restarted filters (#13)
   double step_s = 0.0;
   double t_last = t_first;
   auto consume = [&](const Frame& f) {
@@ -46,6 +48,7 @@ RunSummary run_recording(Chain& chain, SensorDriver& driver, OutputSink& sink,
     step_s += std::chrono::duration<double>(Clock::now() - a).count();
     if (out.switched) ++summary.root_switches;
     if (out.no_load) ++summary.no_load_samples;
+    health.add(out);
     ++summary.samples;
     t_last = f.t;
     sink.write(out);
@@ -62,6 +65,7 @@ RunSummary run_recording(Chain& chain, SensorDriver& driver, OutputSink& sink,
     more = driver.read(frame);
   }
   sink.finish();
+  health.fill(summary);
   summary.duration_s = t_last - t_first;
   summary.step_wall_s = step_s;
   summary.wall_s = std::chrono::duration<double>(Clock::now() - wall_start).count();
