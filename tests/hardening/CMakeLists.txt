@@ -3,7 +3,7 @@
 # (fuzz/regressions, replayed through the same entry points as the fuzz targets).
 include(GoogleTest)
 
-add_executable(test_hardening test_yaml_guard.cpp test_filter_health.cpp)
+add_executable(test_hardening test_yaml_guard.cpp test_filter_health.cpp test_library_checks.cpp)
 target_include_directories(test_hardening PRIVATE ${PROJECT_SOURCE_DIR}/core/src/chain)
 target_link_libraries(test_hardening PRIVATE kinfuse_core GTest::gtest_main)
 target_compile_definitions(test_hardening PRIVATE

@@ -2,10 +2,16 @@
 #include "library.hpp"
 
 #include <dlfcn.h>
+#include <elf.h>
 
+#include <bit>
 #include <boost/dll/shared_library_load_mode.hpp>
 #include <boost/system/system_error.hpp>
+#include <cstdint>
+#include <cstring>
+#include <fstream>
 #include <system_error>
+#include <vector>
 
 namespace kinfuse::core::detail {
 namespace {
@@ -36,6 +42,80 @@ bool known_kind(PluginKind kind) {
   return false;
 }
 
+/// Boost.DLL's message without the meaningless errno text it appends (dlopen does not set
+/// errno, so it ends in whatever was left there, e.g. "Bad file descriptor"): the dlerror text.
+std::string load_failure_text(const boost::system::system_error& e) {
+  std::string what = e.what();
+  const std::string marker = "dlerror system message: ";
+  const std::size_t at = what.find(marker);
+  if (at != std::string::npos) {
+    const std::size_t start = at + marker.size();
+    const std::size_t end = what.rfind(')');
+    if (end != std::string::npos && end > start) return what.substr(start, end - start);
+  }
+  const std::string suffix = ": " + e.code().message();
+  if (what.size() > suffix.size() &&
+      what.compare(what.size() - suffix.size(), suffix.size(), suffix) == 0) {
+    what.resize(what.size() - suffix.size());
+  }
+  return what;
+}
+
+/// Checks that `path` is a 64-bit ELF shared object of this machine's byte order whose
+/// program-header table, every segment's file extent and the section-header table lie within the
+/// file, so dlopen never maps beyond the end of a truncated file (SIGBUS). Returns an empty
+/// string or what is wrong.
+std::string elf_problem(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return "cannot be read";
+  in.seekg(0, std::ios::end);
+  const auto end = in.tellg();
+  if (end < 0) return "cannot be read";
+  const std::uint64_t size = static_cast<std::uint64_t>(end);
+  in.seekg(0);
+  Elf64_Ehdr eh{};
+  in.read(reinterpret_cast<char*>(&eh), sizeof eh);
+  // Not ELF at all: dlopen refuses it safely with its own message ("invalid ELF header").
+  if (static_cast<std::uint64_t>(in.gcount()) < SELFMAG ||
+      std::memcmp(eh.e_ident, ELFMAG, SELFMAG) != 0) {
+    return {};
+  }
+  if (size < sizeof eh) {
+    return "is too short for an ELF header (" + std::to_string(size) + " bytes): truncated?";
+  }
+  if (eh.e_ident[EI_CLASS] != ELFCLASS64) return "is not a 64-bit ELF library";
+  const unsigned char host_order =
+      std::endian::native == std::endian::little ? ELFDATA2LSB : ELFDATA2MSB;
+  if (eh.e_ident[EI_DATA] != host_order) return "is an ELF library of the other byte order";
+  if (eh.e_type != ET_DYN) return "is an ELF file but not a shared library";
+  auto within = [size](std::uint64_t offset, std::uint64_t count, std::uint64_t each) {
+    if (each != 0 && count > (UINT64_MAX / each)) return false;
+    const std::uint64_t bytes = count * each;
+    return offset <= size && bytes <= size - offset;
+  };
+  const std::string truncated = " (the file has " + std::to_string(size) + " bytes): truncated?";
+  if (eh.e_phnum == 0 || eh.e_phentsize != sizeof(Elf64_Phdr) ||
+      !within(eh.e_phoff, eh.e_phnum, eh.e_phentsize)) {
+    return "has its program headers outside the file" + truncated;
+  }
+  if (eh.e_shoff != 0 && !within(eh.e_shoff, eh.e_shnum, eh.e_shentsize)) {
+    return "has its section headers outside the file" + truncated;
+  }
+  std::vector<Elf64_Phdr> ph(eh.e_phnum);
+  in.seekg(static_cast<std::streamoff>(eh.e_phoff));
+  if (!in.read(reinterpret_cast<char*>(ph.data()),
+               static_cast<std::streamsize>(ph.size() * sizeof(Elf64_Phdr)))) {
+    return "cannot be read";
+  }
+  for (std::size_t i = 0; i < ph.size(); ++i) {
+    if (!within(ph[i].p_offset, ph[i].p_filesz, 1)) {
+      return "has segment " + std::to_string(i) + " (offset " + std::to_string(ph[i].p_offset) +
+             ", " + std::to_string(ph[i].p_filesz) + " bytes) beyond its end" + truncated;
+    }
+  }
+  return {};
+}
+
 }  // namespace
 
 std::shared_ptr<OpenedLibrary> open_library(const std::filesystem::path& path,
@@ -47,11 +127,16 @@ std::shared_ptr<OpenedLibrary> open_library(const std::filesystem::path& path,
     throw LibraryLoadError("plugin library " + library->path.string() + listed_suffix(listed_in) +
                            " does not exist");
   }
+  if (const std::string problem = elf_problem(library->path); !problem.empty()) {
+    throw LibraryLoadError("cannot load plugin library " + library->path.string() +
+                           listed_suffix(listed_in) + ": it " + problem +
+                           " (checked before dlopen)");
+  }
   try {
     library->handle.load(boost::dll::fs::path(library->path.string()), plugin_load_mode());
   } catch (const boost::system::system_error& e) {
     throw LibraryLoadError("cannot load plugin library " + library->path.string() +
-                           listed_suffix(listed_in) + ": " + e.what());
+                           listed_suffix(listed_in) + ": dlerror: " + load_failure_text(e));
   }
   if (!library->handle.has(kPluginEntrySymbol)) {
     throw MissingSymbolError("plugin library " + library->path.string() + listed_suffix(listed_in) +
