@@ -3,7 +3,8 @@
 # (fuzz/regressions, replayed through the same entry points as the fuzz targets).
 include(GoogleTest)
 
-add_executable(test_hardening test_yaml_guard.cpp test_filter_health.cpp test_library_checks.cpp)
+add_executable(test_hardening test_yaml_guard.cpp test_filter_health.cpp test_library_checks.cpp
+  test_signals_and_cli.cpp)
 target_include_directories(test_hardening PRIVATE ${PROJECT_SOURCE_DIR}/core/src/chain)
 target_link_libraries(test_hardening PRIVATE kinfuse_core GTest::gtest_main)
 target_compile_definitions(test_hardening PRIVATE
@@ -14,3 +15,4 @@ add_dependencies(test_hardening kinfuse kinfuse_segments kinfuse_filters kinfuse
   kinfuse_csv_driver kinfuse_simulate)
 kinfuse_warnings(test_hardening)
 gtest_discover_tests(test_hardening DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+

@@ -1,5 +1,6 @@
 // kinfuse compare: score filter variants on recordings; tidy CSV, terminal table, HTML report.
 #include <boost/program_options.hpp>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -98,6 +99,20 @@ int cmd_compare(int argc, char** argv) {
     std::cerr << "kinfuse compare: " << e.what() << "\n";
     return 2;
   }
+  // #13: "-1" reads as 4294967295 into an unsigned; a NaN skip poisons the alignment.
+  if (jobs > 4096 || !std::isfinite(skip) || skip < 0.0) {
+    std::cerr << "kinfuse compare: "
+              << (jobs > 4096 ? "--jobs must be 0..4096"
+                              : "--alignment-skip must be a finite number of seconds >= 0")
+              << "\n";
+    return 2;
+  }
+  for (std::size_t i = 0; i < variants.size(); ++i)
+    for (std::size_t k = 0; k < i; ++k)
+      if (variants[k].name == variants[i].name) {
+        std::cerr << "kinfuse compare: two variants are named '" << variants[i].name << "'\n";
+        return 2;
+      }
   for (std::size_t i = 0; i < recordings.size(); ++i)
     for (std::size_t k = 0; k < i; ++k)
       if (recordings[k].name == recordings[i].name) {

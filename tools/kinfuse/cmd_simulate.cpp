@@ -134,6 +134,14 @@ int cmd_simulate(int argc, char** argv) {
     const double v = speed > 0.0 ? speed : (condition == "stairs_loop" ? 2.6 : 4.0);
     trial = condition + "_" + short_number(v) + "kmh_seed" + std::to_string(seed);
   }
+  // The trial name is a file name inside --out, never a path out of it (#13).
+  if (trial.empty() || trial == "." || trial == ".." ||
+      trial.find_first_of(std::string("/\\\0", 3)) != std::string::npos) {
+    std::cerr << "kinfuse simulate: --trial must be a plain file name (no '/', '\\' or '..'), "
+                 "got '"
+              << trial << "'\n";
+    return 2;
+  }
   const fs::path dir(out);
   fs::create_directories(dir);
   const fs::path csv = dir / (trial + ".csv");

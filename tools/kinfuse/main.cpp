@@ -1,11 +1,18 @@
 // kinfuse: estimate body-segment orientations and joint angles over a kinematic chain.
+#include <signal.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <exception>
 #include <iostream>
+#include <string>
 #include <string_view>
 
 #include "commands.hpp"
 #include "kinfuse/version.hpp"
+#include "kinfuse_core/atomic_file.hpp"
 
 namespace {
 
@@ -35,9 +42,30 @@ void print_usage(std::ostream& os) {
   }
 }
 
+/// SIGINT, SIGTERM, SIGHUP: removes every live temporary output file and exits 128 + N, as a
+/// shell reports a signal. Async-signal-safe: the registry's unlink_all() and _exit() only.
+void on_fatal_signal(int sig) {
+  kinfuse::core::temp_registry::unlink_all();
+  ::_exit(128 + sig);
+}
+
+void install_signal_handlers() {
+  struct sigaction sa {};
+  sa.sa_handler = on_fatal_signal;
+  sigemptyset(&sa.sa_mask);
+  for (int sig : {SIGINT, SIGTERM, SIGHUP}) sigaddset(&sa.sa_mask, sig);
+  for (int sig : {SIGINT, SIGTERM, SIGHUP}) {
+    struct sigaction old {};
+    // An ignored signal stays ignored (nohup, a background job's SIGINT).
+    if (::sigaction(sig, nullptr, &old) == 0 && old.sa_handler == SIG_IGN) continue;
+    ::sigaction(sig, &sa, nullptr);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  install_signal_handlers();
   if (argc < 2) {
     print_usage(std::cerr);
     return 2;
@@ -53,12 +81,24 @@ int main(int argc, char** argv) {
   }
   for (const auto& sub : kSubcommands) {
     if (name == sub.name) {
+      int code = 1;
       try {
-        return sub.run(argc - 1, argv + 1);
+        code = sub.run(argc - 1, argv + 1);
       } catch (const std::exception& e) {
         std::cerr << "kinfuse " << sub.name << ": error: " << e.what() << "\n";
         return 1;
       }
+      // What was printed must have reached standard output (a full disk, /dev/full, a closed
+      // pipe): otherwise the command failed, whatever it returned.
+      std::cout.flush();
+      errno = 0;
+      if (!std::cout.good() || std::fflush(stdout) != 0 || std::ferror(stdout) != 0) {
+        const int err = errno;
+        std::cerr << "kinfuse " << sub.name << ": error: cannot write to standard output"
+                  << (err != 0 ? std::string(": ") + std::strerror(err) : std::string()) << "\n";
+        return code == 0 ? 1 : code;
+      }
+      return code;
     }
   }
   std::cerr << "kinfuse: unknown command '" << name << "'\n\n";

@@ -369,9 +369,13 @@ void apply_description(Topology& t, const RawValue& d) {
     check_keys(*body, {"height_m", "mass_kg"}, "body");
     if (const RawValue* v = find_child(*body, "height_m")) {
       t.body_height_m = expect_number(*v, "body.height_m");
+      if (!(t.body_height_m >= 0.3 && t.body_height_m <= 3.0))  // #13: a human body
+        fail(*v, "body.height_m must be in 0.3..3 m, got '" + v->scalar + "'");
     }
     if (const RawValue* v = find_child(*body, "mass_kg")) {
       t.body_mass_kg = expect_number(*v, "body.mass_kg");
+      if (!(t.body_mass_kg >= 2.0 && t.body_mass_kg <= 500.0))  // #13: a human body
+        fail(*v, "body.mass_kg must be in 2..500 kg, got '" + v->scalar + "'");
     }
   }
   if (const RawValue* v = find_child(d, "reference_world")) {

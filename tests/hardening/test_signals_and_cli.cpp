@@ -1,0 +1,184 @@
+// The command line under hostile conditions (issue #13 items 5, 6): SIGINT/SIGTERM/SIGHUP remove
+// every temporary and exit 128+N; a full stdout is an error; `simulate --trial` stays inside
+// --out; a description's body mass and height are checked.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <string>
+#include <thread>
+
+#include "cli_util.hpp"
+#include "kinfuse/errors.hpp"
+#include "kinfuse_core/config.hpp"
+#include "kinfuse_core/topology.hpp"
+
+namespace kinfuse::core {
+namespace {
+
+namespace fs = std::filesystem;
+using hardening::q;
+using hardening::run_kinfuse;
+
+class Cli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("kinfuse_cli_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_ / "out");
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::size_t temporaries(const fs::path& d) const {
+    std::size_t n = 0;
+    for (const auto& e : fs::recursive_directory_iterator(d)) {
+      n += e.path().filename().string().find(".tmp-") != std::string::npos ? 1 : 0;
+    }
+    return n;
+  }
+  fs::path dir_;
+};
+
+TEST_F(Cli, FatalSignalsRemoveEveryTemporaryAndExit128PlusN) {
+  for (int sig : {SIGINT, SIGTERM, SIGHUP}) {
+    SCOPED_TRACE(sig);
+    const fs::path out = dir_ / ("sim" + std::to_string(sig));
+    fs::create_directories(out);
+    const pid_t pid = ::fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+      ::signal(sig, SIG_DFL);  // not inherited as ignored from the test runner
+      const std::string o = out.string();
+      ::execl(KINFUSE_BINARY, KINFUSE_BINARY, "simulate", "--condition", "treadmill", "--minutes",
+              "30", "--seed", "1", "--quiet", "--out", o.c_str(), static_cast<char*>(nullptr));
+      ::_exit(127);
+    }
+    // Wait until the recording's temporary file exists (the run is then writing), then signal.
+    bool writing = false;
+    for (int i = 0; i < 6000 && !writing; ++i) {
+      writing = temporaries(out) > 0;
+      if (!writing) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    ASSERT_TRUE(writing) << "kinfuse simulate never started writing";
+    ::kill(pid, sig);
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    ASSERT_TRUE(WIFEXITED(status)) << "killed by the signal instead of handling it";
+    EXPECT_EQ(WEXITSTATUS(status), 128 + sig);
+    EXPECT_EQ(temporaries(out), 0u);
+    EXPECT_TRUE(fs::is_empty(out));
+  }
+}
+
+TEST_F(Cli, SummaryToAFullStdoutIsAnError) {
+  if (!fs::exists("/dev/full")) GTEST_SKIP() << "no /dev/full";
+  const auto r =
+      run_kinfuse("simulate --condition treadmill --minutes 0.05 --seed 1 --out " + q(dir_ / "out"),
+                  dir_, "/dev/full");
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("cannot write to standard output"), std::string::npos) << r.err;
+  const auto help = run_kinfuse("run --help", dir_, "/dev/full");
+  EXPECT_NE(help.exit_code, 0);
+}
+
+TEST_F(Cli, SimulateTrialNameCannotLeaveTheOutputFolder) {
+  for (const char* trial : {"../../x", "a/b", "..", "/tmp/abs"}) {
+    SCOPED_TRACE(trial);
+    const auto r = run_kinfuse("simulate --condition treadmill --minutes 0.05 --seed 1 --out " +
+                                   q(dir_ / "out" / "inner") + " --trial '" + trial + "'",
+                               dir_);
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_NE(r.err.find("--trial"), std::string::npos) << r.err;
+  }
+  EXPECT_FALSE(fs::exists(dir_ / "x.csv"));
+  EXPECT_FALSE(fs::exists(dir_ / "out" / "inner"));
+}
+
+TEST(BodyParameters, ImpossibleMassOrHeightInADescriptionIsRefusedNamingTheParameter) {
+  for (const char* text :
+       {"body: {mass_kg: -70}", "body: {mass_kg: 0}", "body: {mass_kg: 1e300}",
+        "body: {height_m: -1.7}", "body: {height_m: 0}", "body: {height_m: 1e300}"}) {
+    SCOPED_TRACE(text);
+    Topology t;
+    try {
+      apply_description(t, parse_config_text(text, "trial_description.yaml"));
+      ADD_FAILURE() << "accepted";
+    } catch (const DataError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find(std::string(text).find("mass") != std::string::npos ? "body.mass_kg"
+                                                                              : "body.height_m"),
+                std::string::npos)
+          << what;
+      EXPECT_NE(what.find("trial_description.yaml:1:"), std::string::npos) << what;
+    }
+  }
+  Topology ok;
+  apply_description(ok, parse_config_text("body: {mass_kg: 74, height_m: 1.78}", "d.yaml"));
+  EXPECT_DOUBLE_EQ(ok.body_mass_kg, 74.0);
+}
+
+TEST_F(Cli, RunRefusesAnOutputPrefixThatWouldOverwriteTheRecording) {
+  const fs::path rec = hardening::write_imu_recording(dir_ / "X_estimates.csv", 200, 0.0, nullptr);
+  const std::string before = hardening::slurp(rec);
+  const auto r = run_kinfuse(
+      "run --config " + q(fs::path(KINFUSE_SOURCE_DIR) / "configs" / "single_segment.yaml") +
+          " --recording " + q(rec) + " --out " + q(dir_ / "X") + " --set body.imu=imu",
+      dir_);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("would overwrite the recording"), std::string::npos) << r.err;
+  EXPECT_EQ(hardening::slurp(rec), before);
+  EXPECT_FALSE(fs::exists(dir_ / "X.mot"));
+}
+
+TEST_F(Cli, ConfigurationThatIsADirectoryIsReportedAsSuch) {
+  fs::create_directories(dir_ / "conf.yaml");
+  try {
+    load_config_file(dir_ / "conf.yaml");
+    FAIL() << "accepted a directory";
+  } catch (const DataError& e) {
+    EXPECT_NE(std::string(e.what()).find("is a directory"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(Cli, AllZeroAccelerometerIsReportedAsZeroNotAsMissing) {
+  const fs::path rec = hardening::write_imu_recording(dir_ / "rec.csv", 300, 0.0,
+                                                      [](int, std::vector<std::string>& v) {
+                                                        v[4] = "0";
+                                                        v[5] = "0";
+                                                        v[6] = "0";
+                                                      });
+  const auto r = run_kinfuse(
+      "run --config " + q(fs::path(KINFUSE_SOURCE_DIR) / "configs" / "single_segment.yaml") +
+          " --recording " + q(rec) + " --out " + q(dir_ / "est") + " --set body.imu=imu",
+      dir_);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("accelerometer of zero"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("no finite accelerometer"), std::string::npos) << r.err;
+}
+
+TEST_F(Cli, CompareRefusesDuplicateVariantsNegativeJobsAndNanSkip) {
+  const std::string cfg = q(fs::path(KINFUSE_SOURCE_DIR) / "configs" / "single_segment.yaml");
+  const fs::path rec = hardening::write_imu_recording(dir_ / "rec.csv", 200, 0.0, nullptr);
+  const std::string base = "compare --recording " + q(rec) + ",*.imu=imu --out " + q(dir_ / "cmp");
+  struct Case {
+    std::string args, says;
+  } cases[] = {
+      {" --variant a=" + cfg + " --variant a=" + cfg, "two variants are named 'a'"},
+      {" --variant a=" + cfg + " --jobs -1", "--jobs"},
+      {" --variant a=" + cfg + " --alignment-skip nan", "--alignment-skip"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.args);
+    const auto r = run_kinfuse(base + c.args, dir_);
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_NE(r.err.find(c.says), std::string::npos) << r.err;
+  }
+  EXPECT_FALSE(fs::exists(dir_ / "cmp"));
+}
+
+}  // namespace
+}  // namespace kinfuse::core
