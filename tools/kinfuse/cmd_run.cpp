@@ -133,7 +133,7 @@ int cmd_run(int argc, char** argv) {
   core::RunOptions options;
   options.progress = [&](double t, std::size_t frames) { progress.update(t, frames); };
   core::RunSummary summary;
-  core::eval::RunChecks checks(chain, *driver, outputs);  // gait events, plausibility (h6)
+  core::eval::RunChecks checks(chain, *driver, outputs);  // gait events, plausibility
   try {
     summary = core::run_recording(chain, checks.driver(), checks.sink(), options);
   } catch (...) {
