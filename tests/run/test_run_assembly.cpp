@@ -216,12 +216,27 @@ TEST_F(RunAssembly, AFilterTypoNamesTheSegmentItsLineOnlyFiltersAndASuggestion) 
   const std::string msg = message_of<DataError>([&] { assemble_run(in); });
   EXPECT_HAS(msg, "segment 'body'");
   EXPECT_HAS(msg, "single_segment.yaml:");
+  EXPECT_HAS(msg, "given at --set body.filter=modle_ekf");
   EXPECT_HAS(msg, "did you mean 'model_ekf'?");
   EXPECT_HAS(msg, "mekf");
   EXPECT_LACKS(msg, "toe_off");  // a switching policy
   EXPECT_LACKS(msg, "pivot");    // a segment model
   in.overrides = {"body.filter=rigid"};
   EXPECT_HAS(message_of<DataError>([&] { assemble_run(in); }), "'rigid' is a segment_model");
+  // A typo in the topology file names the line of its `filter:`.
+  const fs::path typo = write("typo.yaml", R"(kinfuse_topology: 1
+switching: {policy: fixed, params: {root: body}}
+segments:
+  - name: body
+    root: true
+    model: rigid
+    model_params: {points: {c: [0, 0, 0]}}
+    filter: gravity_ekff
+)");
+  const std::string at_line =
+      message_of<DataError>([&] { assemble_run(inputs(typo, recording("w.csv", {"s"}))); });
+  EXPECT_HAS(at_line, "typo.yaml:4:5), filter given at " + (dir_ / "typo.yaml").string() + ":8:13");
+  EXPECT_HAS(at_line, "did you mean 'gravity_ekf'?");
 }
 
 TEST_F(RunAssembly, APivotPointNotAmongThePointsNamesSegmentAndKey) {

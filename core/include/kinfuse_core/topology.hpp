@@ -67,15 +67,17 @@ ClinicalSigns clinical_signs(AnglePreset preset);
 
 /// One segment of a topology, as configured (plugin parameters still raw).
 struct SegmentSpec {
-  std::string name;         ///< unique segment name, e.g. "r_shank"
-  std::string imu;          ///< IMU source in the recording (columns `<imu>_gyr_x_rad_s` ...)
-  std::string insole;       ///< insole source feeding this segment's contact; empty = none
-  bool root = false;        ///< may act as root of the chain
-  std::string model;        ///< SegmentModel plugin name: rigid | foot | pivot | ...
-  RawParams model_params;   ///< that plugin's parameters (q_si, points, ...)
-  std::string filter;       ///< Filter plugin name: model_ekf | gravity_ekf | ...
-  RawParams filter_params;  ///< that plugin's parameters
-  std::string where;        ///< origin of the entry, "file:line:column"
+  std::string name;          ///< unique segment name, e.g. "r_shank"
+  std::string imu;           ///< IMU source in the recording (columns `<imu>_gyr_x_rad_s` ...)
+  std::string insole;        ///< insole source feeding this segment's contact; empty = none
+  bool root = false;         ///< may act as root of the chain
+  std::string model;         ///< SegmentModel plugin name: rigid | foot | pivot | ...
+  RawParams model_params;    ///< that plugin's parameters (q_si, points, ...)
+  std::string filter;        ///< Filter plugin name: model_ekf | gravity_ekf | ...
+  RawParams filter_params;   ///< that plugin's parameters
+  std::string where;         ///< origin of the entry, "file:line:column"
+  std::string model_where;   ///< origin of the `model:` value (file:line, or the --set), if any
+  std::string filter_where;  ///< origin of the `filter:` value, if any
 };
 
 /// One joint: the shared attachment point of two segments. Its centre is the point named like

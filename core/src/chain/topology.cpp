@@ -172,6 +172,7 @@ struct SegmentField {
   std::string SegmentSpec::*text = nullptr;
   bool SegmentSpec::*flag = nullptr;
   RawParams SegmentSpec::*params = nullptr;
+  std::string SegmentSpec::*where = nullptr;  ///< where the value's origin is kept, if anywhere
 };
 
 const SegmentField kSegmentFields[] = {
@@ -183,14 +184,20 @@ const SegmentField kSegmentFields[] = {
      nullptr,
      &SegmentSpec::root},
     {{"model", SegmentKeyType::kText, "SegmentModel plugin (rigid, foot, pivot, ...)"},
-     &SegmentSpec::model},
+     &SegmentSpec::model,
+     nullptr,
+     nullptr,
+     &SegmentSpec::model_where},
     {{"model_params", SegmentKeyType::kParams,
       "segment-model parameters (q_si, points.J, ...); nested keys or a {map}"},
      nullptr,
      nullptr,
      &SegmentSpec::model_params},
     {{"filter", SegmentKeyType::kText, "Filter plugin (model_ekf, mekf, ...)"},
-     &SegmentSpec::filter},
+     &SegmentSpec::filter,
+     nullptr,
+     nullptr,
+     &SegmentSpec::filter_where},
     {{"filter_params", SegmentKeyType::kParams,
       "filter parameters (kinfuse plugins show NAME); nested keys or a {map}"},
      nullptr,
@@ -224,6 +231,7 @@ void check_segment_keys(const RawValue& map, bool with_name, const std::string& 
 /// recording description); otherwise they replace the whole map (a topology entry, `{...}`).
 void set_field(SegmentSpec& s, const SegmentField& f, const RawValue& value,
                const std::string& what, bool merge_params) {
+  if (f.where != nullptr) s.*f.where = value.where;
   switch (f.key.type) {
     case SegmentKeyType::kText:
       s.*f.text = expect_text(value, what);

@@ -217,8 +217,13 @@ Topology assemble_topology(const TopologyRequest& request, std::string_view driv
 void check_plugin_names(const Topology& t, const PluginLoader& loader) {
   for (const SegmentSpec& s : t.segments) {
     const std::string seg = "segment '" + s.name + "'" + where_of(s.where);
-    check_plugin(loader, s.model, PluginKind::kSegmentModel, seg + ", model");
-    check_plugin(loader, s.filter, PluginKind::kFilter, seg + ", filter");
+    auto given_at = [&](const std::string& where) {
+      return where.empty() || where == s.where ? std::string() : " given at " + where;
+    };
+    check_plugin(loader, s.model, PluginKind::kSegmentModel,
+                 seg + ", model" + given_at(s.model_where));
+    check_plugin(loader, s.filter, PluginKind::kFilter,
+                 seg + ", filter" + given_at(s.filter_where));
   }
   check_plugin(loader, t.switching.policy, PluginKind::kSwitchingPolicy,
                "switching policy" + where_of(t.switching.where));
