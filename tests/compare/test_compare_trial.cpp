@@ -64,20 +64,25 @@ class SimulatedWalk : public ::testing::Test {
     const std::string cmd = kExe + " simulate --minutes 3 --seed 4 --trial treadmill_4kmh_s4 " +
                             "--quiet --out " + (*dir_ / "sim").string() + " > /dev/null 2>&1";
     ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
-    // The same recording with a description of the right leg only (a description may only
+    const std::string lab = kExe + " simulate --minutes 1 --seed 1 --field gait_lab --trial lab " +
+                            "--quiet --out " + (*dir_ / "sim").string() + " > /dev/null 2>&1";
+    ASSERT_EQ(std::system(lab.c_str()), 0) << lab;
+    // The same recordings with a description of the right leg only (a description may only
     // name segments the topology has): a symlink beside a trimmed description.
     const fs::path leg = *dir_ / "leg";
     fs::create_directories(leg);
-    fs::create_symlink(*dir_ / "sim" / "treadmill_4kmh_s4.csv", leg / "treadmill_4kmh_s4.csv");
-    std::istringstream in(slurp(*dir_ / "sim" / "treadmill_4kmh_s4_description.yaml"));
-    std::string line, out;
-    bool keep = true;
-    while (std::getline(in, line)) {
-      if (line.size() > 2 && line[0] == ' ' && line[1] == ' ' && line[2] != ' ')
-        keep = line.rfind("  r_", 0) == 0;  // a segment entry: keep the right leg's
-      if (keep) out += line + "\n";
+    for (const std::string trial : {"treadmill_4kmh_s4", "lab"}) {
+      fs::create_symlink(*dir_ / "sim" / (trial + ".csv"), leg / (trial + ".csv"));
+      std::istringstream in(slurp(*dir_ / "sim" / (trial + "_description.yaml")));
+      std::string line, out;
+      bool keep = true;
+      while (std::getline(in, line)) {
+        if (line.size() > 2 && line[0] == ' ' && line[1] == ' ' && line[2] != ' ')
+          keep = line.rfind("  r_", 0) == 0;  // a segment entry: keep the right leg's
+        if (keep) out += line + "\n";
+      }
+      write(leg / (trial + "_description.yaml"), out);
     }
-    write(leg / "treadmill_4kmh_s4_description.yaml", out);
   }
   static void TearDownTestSuite() {
     fs::remove_all(*dir_);
@@ -85,6 +90,7 @@ class SimulatedWalk : public ::testing::Test {
   }
   static fs::path recording() { return *dir_ / "sim" / "treadmill_4kmh_s4.csv"; }
   static fs::path leg_recording() { return *dir_ / "leg" / "treadmill_4kmh_s4.csv"; }
+  static fs::path leg_lab_recording() { return *dir_ / "leg" / "lab.csv"; }
   static fs::path dir() { return *dir_; }
   static TrialResult run(const std::string& variant_text, const fs::path& rec,
                          CompareOptions opts = {}) {
@@ -208,6 +214,47 @@ TEST_F(SimulatedWalk, PlausibilityNamesASwappedKneeAPresetOfTheOtherSideAndAFoot
   EXPECT_TRUE(has_warning(no_insole, "r_foot", "no insole under the 'fixed' policy"))
       << all_warnings(no_insole);
   EXPECT_TRUE(no_insole.events.empty());
+}
+
+// Issue 16 item 10 (docs/chains.md): a foot-rooted single right leg. In a homogeneous field it
+// tracks from the first steps on although its root foot swings with eq 27 assumed; the large
+// start-up errors come with the gait-lab field and go with the magnetometers; the common
+// heading keeps the standing-pose field disturbance in every segment.
+TEST_F(SimulatedWalk, SingleRightLegErrsOnlyThroughTheFloorFieldNotThroughItsSwingingRoot) {
+  CompareOptions o;
+  o.window_s = 5.0;
+  const TrialResult home = run("leg=" + config("right_leg.yaml"), leg_recording(), o);
+  ASSERT_TRUE(home.error.empty()) << home.error;
+  // 3 minutes, homogeneous: small errors, also in the window of the first steps (t 0-5 s).
+  EXPECT_LT(row(home, "r_knee", "flex", "all")->score.abs_error.median, 1.0);
+  EXPECT_LT(row(home, "r_ankle", "flex", "all")->score.abs_error.median, 1.5);
+  EXPECT_LT(row(home, "r_ankle", "flex", "0-5s")->score.rmse, 3.0);
+  EXPECT_LT(row(home, "r_ankle", "flex", "5-10s")->score.rmse, 3.0);
+  // The engine kept the swinging foot as the root: no_load in about 40 % of the rows, named.
+  EXPECT_GT(home.summary.no_load_samples, home.summary.samples / 3);
+  EXPECT_LT(home.summary.no_load_samples, home.summary.samples / 2);
+  EXPECT_TRUE(has_warning(home, "r_foot: root with a contact point", "no_load"))
+      << all_warnings(home);
+
+  const TrialResult lab = run("leg=" + config("right_leg.yaml"), leg_lab_recording(), o);
+  const TrialResult nomag =
+      run("nomag=" + config("right_leg.yaml") + ",*.filter_params.use_magnetometer=false",
+          leg_lab_recording(), o);
+  const TrialResult common =
+      run("common=" + config("right_leg.yaml") + ",startup.heading=common", leg_lab_recording(), o);
+  ASSERT_TRUE(lab.error.empty() && nomag.error.empty() && common.error.empty());
+  // The first steps in the gait-lab field: the ankle's flexion is lost by tens of degrees
+  // (docs/chains.md: up to 114 deg) while the magnetometer turns the foot away from the field
+  // it stood in; without magnetometers the same window stays within a few degrees.
+  const double rms_lab = row(lab, "r_ankle", "flex", "0-5s")->score.rmse;
+  const double rms_nomag = row(nomag, "r_ankle", "flex", "0-5s")->score.rmse;
+  EXPECT_GT(rms_lab, 10.0);
+  EXPECT_LT(rms_nomag, 4.0);
+  // common: no start-up transient, but the standing-pose disturbance stays in the headings.
+  EXPECT_LT(row(common, "r_ankle", "flex", "0-5s")->score.rmse, 5.0);
+  EXPECT_GT(row(common, "r_knee", "flex", "all")->score.abs_error.median,
+            2.0 * row(lab, "r_knee", "flex", "all")->score.abs_error.median);
+  EXPECT_LT(row(nomag, "r_knee", "flex", "all")->score.abs_error.median, 1.0);
 }
 
 }  // namespace

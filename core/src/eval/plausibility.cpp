@@ -204,8 +204,8 @@ std::vector<std::string> PlausibilityCheck::warnings() const {
       w.push_back(segment_names_[s] + ": root with a contact point while no foot was loaded in " +
                   fmt(100.0 * frac) +
                   " % of the samples (no_load): the engine kept it as the root and held its "
-                  "contact point still (eq 27) through its swing; with one leg, use a free-base "
-                  "root (docs/chains.md)");
+                  "contact point still (eq 27) through its swing (a single leg; what that costs: "
+                  "docs/chains.md)");
   }
   return w;
 }

@@ -5,8 +5,11 @@
 //  * segment orientations `<segment>_ref_q*` (or `<imu source>_ref_q*`, then compared as the
 //    IMU frame q_est q_SI) after removing one constant rotation (alignment.hpp);
 //  * cost: wall time per sample inside Chain::step and the real-time factor of the whole run.
-// Each job (recording x variant) owns its own PluginLoader and Chain; only the scores and a few
-// short excerpts for the report's figures are kept, so long trials do not pile up in memory.
+// Each job (recording x variant) owns its own PluginLoader and Chain. Scoring streams
+// (streaming.hpp): the run's samples go to an anonymous temporary file and are scored in a
+// second pass with one window in memory at a time; only the scores, the gait events and the
+// bounded figure data (curves, decimated points, four strides) are kept, so a job's memory does
+// not grow with the recording's length.
 #pragma once
 
 #include <cstddef>
