@@ -1,5 +1,7 @@
 // Out-of-line destructors (the key functions that pin each interface's type information in the
 // SDK library) and the non-virtual helpers of the interfaces.
+#include <ostream>
+
 #include "kinfuse/filter.hpp"
 #include "kinfuse/plugin.hpp"
 #include "kinfuse/segment_model.hpp"
@@ -39,26 +41,32 @@ bool parse_plugin_kind(std::string_view text, PluginKind* kind) {
   return false;
 }
 
-LeverArms SegmentModel::lever_arms(int entry, int exit, const InsoleSample* insole) const {
+LeverArms SegmentModel::lever_arms(PointId entry, PointId exit, const InsoleSample* insole) const {
   LeverArms arms;
-  if (entry == kContactPoint) {
+  if (entry.is_contact()) {
     arms.r1 = contact_lever_arm(insole);
-  } else if (entry >= 0) {
-    arms.r1 = -point(static_cast<std::size_t>(entry));  // entry point -> IMU
+  } else if (entry.is_point()) {
+    arms.r1 = -point(entry.index());  // entry point -> IMU
   }
-  if (exit == kContactPoint) {
+  if (exit.is_contact()) {
     arms.r2 = -contact_lever_arm(insole);  // IMU -> contact point
-  } else if (exit >= 0) {
-    arms.r2 = point(static_cast<std::size_t>(exit));  // IMU -> exit point
+  } else if (exit.is_point()) {
+    arms.r2 = point(exit.index());  // IMU -> exit point
   }
   return arms;
 }
 
-int SegmentModel::find_point(std::string_view name) const {
+PointId SegmentModel::find_point(std::string_view name) const {
   for (std::size_t i = 0; i < point_count(); ++i) {
-    if (point_name(i) == name) return static_cast<int>(i);
+    if (point_name(i) == name) return PointId(i);
   }
-  return kNoPoint;
+  return PointId::none();
+}
+
+std::ostream& operator<<(std::ostream& os, PointId p) {
+  if (p.is_contact()) return os << "contact";
+  if (p.is_none()) return os << "none";
+  return os << "point " << p.index();
 }
 
 }  // namespace kinfuse

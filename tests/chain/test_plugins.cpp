@@ -68,8 +68,10 @@ class TestRigid final : public SegmentModel {
   explicit TestRigid(const Params& p)
       : q_si_(p.get_quat("q_si")), points_(p.get_vec3_map("points")) {
     const std::string& c = p.get_string("contact");
-    contact_ = c.empty() ? kNoPoint : find_point(c);
-    if (!c.empty() && contact_ < 0) throw ParameterError("contact", "test_rigid: no point " + c);
+    contact_ = c.empty() ? PointId::none() : find_point(c);
+    if (!c.empty() && !contact_.is_point()) {
+      throw ParameterError("contact", "test_rigid: no point " + c);
+    }
   }
   static std::vector<ParamSpec> parameters() {
     return {param_quat("q_si", Quat::Identity(), "IMU -> segment"),
@@ -80,15 +82,15 @@ class TestRigid final : public SegmentModel {
   std::size_t point_count() const override { return points_.size(); }
   std::string_view point_name(std::size_t i) const override { return points_[i].first; }
   Vec3 point(std::size_t i) const override { return points_[i].second; }
-  bool has_contact() const override { return contact_ >= 0; }
+  bool has_contact() const override { return contact_.is_point(); }
   Vec3 contact_lever_arm(const InsoleSample*) const override {
-    return -points_[static_cast<std::size_t>(contact_)].second;
+    return -points_[contact_.index()].second;
   }
 
  private:
   Quat q_si_;
   Vec3Map points_;
-  int contact_ = kNoPoint;
+  PointId contact_;
 };
 
 class TestRoot final : public SwitchingPolicy {
@@ -96,19 +98,23 @@ class TestRoot final : public SwitchingPolicy {
   explicit TestRoot(const Params& p)
       : root_name_(p.get_string("root")),
         then_name_(p.get_string("then_root")),
-        switch_at_(p.get_double("switch_at")) {}
+        switch_at_(p.get_double("switch_at")),
+        force_(p.get_bool("force")),
+        force_root_(static_cast<int>(p.get_int("force_root"))) {}
   static std::vector<ParamSpec> parameters() {
     return {param_string("root", "", {}, "root segment (empty: the first candidate)"),
             param_string("then_root", "", {}, "root after switch_at (empty: no switch)"),
             param_double("switch_at", std::numeric_limits<double>::infinity(), "s", -1e300,
-                         std::numeric_limits<double>::infinity(), "time of the switch")};
+                         std::numeric_limits<double>::infinity(), "time of the switch"),
+            param_bool("force", false, "return force_root as the root, whatever it is"),
+            param_int("force_root", 0, -100, 100, "the root index returned when force is set")};
   }
   void configure(const std::vector<std::string>& candidates, double) override {
     root_ = index(candidates, root_name_, "root");
     then_ = then_name_.empty() ? root_ : index(candidates, then_name_, "then_root");
   }
   RootDecision update(double t, std::span<const double>) override {
-    const int r = t >= switch_at_ ? then_ : root_;
+    const int r = force_ ? force_root_ : t >= switch_at_ ? then_ : root_;
     RootDecision d;
     d.root = r;
     d.switched = last_ >= 0 && r != last_;
@@ -126,6 +132,8 @@ class TestRoot final : public SwitchingPolicy {
   }
   std::string root_name_, then_name_;
   double switch_at_;
+  bool force_;
+  int force_root_;
   int root_ = 0, then_ = 0, last_ = -1;
 };
 

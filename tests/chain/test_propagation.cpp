@@ -203,6 +203,51 @@ TEST(Propagation, StepRejectsTimeThatDoesNotIncrease) {
   EXPECT_THROW(run.chain->step(run.frame), DataError);
 }
 
+/// The message of the UsageError a chain whose policy returns `root` throws on its first step.
+std::string out_of_range_root_message(int root) {
+  std::string text = analytic_topology(2, "s0", "test_oracle");
+  const std::string from = "params: {root: s0}";
+  const auto at = text.find(from);
+  EXPECT_NE(at, std::string::npos);
+  std::ostringstream params;  // (not operator+: g++ 12 warns falsely on it here, -Wrestrict)
+  params << "params: {root: s0, force: true, force_root: " << root << "}";
+  text = text.substr(0, at) + params.str() + text.substr(at + from.size());
+  const Topology t = parse_topology(parse_config_text(text, "analytic.yaml"));
+  PluginLoader loader({KINFUSE_CHAIN_TEST_PLUGIN_DIR});
+  Chain chain(t, analytic_layout(2), loader);
+  std::vector<StillPeriod> still(2);
+  for (StillPeriod& p : still) {
+    p.acc = Vec3(0.0, kGravity, 0.0);
+    p.q0 = Quat::Identity();
+  }
+  chain.initialise(still, kT0);
+  Frame f;
+  f.resize_for(analytic_layout(2));
+  f.t = kT0 + kDt;
+  try {
+    chain.step(f);
+  } catch (const UsageError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "root " << root << " was accepted";
+  return {};
+}
+
+TEST(Propagation, PolicyRootBeyondTheCandidatesIsAnErrorNamingThePolicy) {
+  // Two segments but one candidate (s0): root 1 is a segment index, not a candidate index. It
+  // used to be clamped to candidate 0 silently.
+  const std::string msg = out_of_range_root_message(1);
+  EXPECT_NE(msg.find("switching policy 'test_root' (analytic.yaml:"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("returned root 1 at t = 0.38"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("its 1 candidates: 0 = s0"), std::string::npos) << msg;
+}
+
+TEST(Propagation, NegativePolicyRootIsAnErrorNamingThePolicy) {
+  const std::string msg = out_of_range_root_message(-1);
+  EXPECT_NE(msg.find("switching policy 'test_root'"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("returned root -1"), std::string::npos) << msg;
+}
+
 TEST(Propagation, StepBeforeInitialiseIsAUsageError) {
   const Topology t =
       parse_topology(parse_config_text(analytic_topology(2, "s0", "test_oracle"), "analytic"));

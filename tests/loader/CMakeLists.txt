@@ -1,4 +1,4 @@
-# Loader, manifest, configuration and parameter-validation tests.
+# Loader, manifest and configuration tests (parameter validation: tests/sdk).
 #
 # The test plugin libraries are built into ${KFT_PLUGIN_ROOT}/<case>/, one folder per case, never
 # into the main plugin folder, so `kinfuse plugins` does not list them. Each failure case has its
@@ -133,6 +133,13 @@ kft_plugin(kft_sdk9 sdk9 SOURCES ${KFT_SRC}/single_policy.cpp)
 target_compile_definitions(kft_sdk9 PRIVATE KFT_NAME="kft_sdk9")
 target_include_directories(kft_sdk9 BEFORE PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/sdk9)
 
+# Built against the SDK before 1.0 (FilterFlag as plain flags, dt defaulting to 0.01, int point
+# indices): refused since the 1.0 interface change.
+kft_fake_sdk_version(${CMAKE_CURRENT_BINARY_DIR}/sdk0 0 1 0)
+kft_plugin(kft_sdk0 sdk0 SOURCES ${KFT_SRC}/single_policy.cpp)
+target_compile_definitions(kft_sdk0 PRIVATE KFT_NAME="kft_sdk0")
+target_include_directories(kft_sdk0 BEFORE PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/sdk0)
+
 math(EXPR newer_minor "${PROJECT_VERSION_MINOR} + 1")
 set(KFT_NEWER_MINOR_VERSION ${PROJECT_VERSION_MAJOR}.${newer_minor}.0)
 kft_fake_sdk_version(${CMAKE_CURRENT_BINARY_DIR}/sdk_newer ${PROJECT_VERSION_MAJOR} ${newer_minor} 0)
@@ -153,7 +160,7 @@ kft_plugin(kft_abi abi SOURCES ${KFT_SRC}/abi_other.cpp)
 target_compile_definitions(kft_abi PRIVATE _GLIBCXX_USE_CXX11_ABI=0)
 
 # --- the test program ---------------------------------------------------------------------------
-add_executable(loader_tests test_config.cpp test_params.cpp test_loader.cpp
+add_executable(loader_tests test_config.cpp test_loader.cpp
                             test_loader_failures.cpp)
 target_link_libraries(loader_tests PRIVATE kinfuse_core GTest::gtest_main)
 target_compile_definitions(loader_tests PRIVATE

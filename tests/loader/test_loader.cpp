@@ -120,8 +120,8 @@ TEST(LoaderCreate, SegmentModelDriverAndPolicyWork) {
                                                             "segment model of r_shank");
   ASSERT_EQ(segment->point_count(), 2u);
   EXPECT_EQ(segment->point_name(1), "ankle");
-  EXPECT_EQ(segment->find_point("knee"), 0);
-  const kinfuse::LeverArms arms = segment->lever_arms(1, 0);
+  EXPECT_EQ(segment->find_point("knee"), kinfuse::PointId(0));
+  const kinfuse::LeverArms arms = segment->lever_arms(kinfuse::PointId(1), kinfuse::PointId(0));
   EXPECT_EQ(arms.r1, kinfuse::Vec3(0.0, 0.2, -0.01));  // ankle -> IMU
   EXPECT_EQ(arms.r2, kinfuse::Vec3(0.0, 0.2, 0.0));    // IMU -> knee
   EXPECT_NEAR(segment->imu_to_segment().z(), 1.0, 1e-12);

@@ -170,6 +170,15 @@ TEST(LoaderFailure, OtherSdkMajorVersionIsAVersionMismatchNamingBothVersions) {
   EXPECT_HAS(msg, (kRoot / "sdk9" / "libkft_sdk9.so").string());
 }
 
+TEST(LoaderFailure, PluginBuiltBeforeSdk1IsRefusedNamingBothVersionsAndTheFix) {
+  PluginLoader loader({kRoot / "sdk0"});
+  const std::string msg = message_of<VersionMismatchError>([&] { loader.parameters("kft_sdk0"); });
+  EXPECT_HAS(msg, std::string("built against kinfuse SDK 0.1.0; this host has SDK ") +
+                      KINFUSE_SDK_VERSION_STRING);
+  EXPECT_HAS(msg, "rebuild it against this SDK");
+  EXPECT_HAS(msg, "libkft_sdk0.so");
+}
+
 TEST(LoaderFailure, NewerSdkMinorVersionIsAVersionMismatch) {
   const std::string msg =
       message_of<VersionMismatchError>([] { create_policy("sdk_newer", "kft_sdk_newer"); });

@@ -1,13 +1,13 @@
 // Tests of the SegmentModel plugins rigid, foot and pivot: lever arms in both directions of
-// travel (method notes section 4), the foot's COP lever arm (eq 28), the pivot's constant contact
-// lever arm, parameter errors, and that the per-step calls do not allocate.
+// travel (docs/conventions.md, "The chain"), the foot's COP lever arm (eq 28), the pivot's constant
+// contact lever arm, parameter errors, and that the per-step calls do not allocate.
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "kinfuse_test/alloc_counter.hpp"
 #include "kinfuse/errors.hpp"
 #include "kinfuse_segments/segment_models.hpp"
+#include "kinfuse_test/alloc_counter.hpp"
 
 namespace kinfuse::segments {
 namespace {
@@ -56,8 +56,8 @@ TEST(RigidSegment, ReportsPointsInDeclarationOrderAndQsi) {
   EXPECT_EQ(thigh.point_name(1), "r_knee");
   expect_vec_near(thigh.point(0), kHip);
   expect_vec_near(thigh.point(1), kKnee);
-  EXPECT_EQ(thigh.find_point("r_knee"), 1);
-  EXPECT_EQ(thigh.find_point("l_knee"), kNoPoint);
+  EXPECT_EQ(thigh.find_point("r_knee"), PointId(1));
+  EXPECT_EQ(thigh.find_point("l_knee"), PointId::none());
   EXPECT_NEAR(thigh.imu_to_segment().angularDistance(q_si), 0.0, 1e-12);
   EXPECT_FALSE(thigh.has_contact());
 }
@@ -70,15 +70,15 @@ TEST(RigidSegment, DefaultQsiIsIdentity) {
 TEST(RigidSegment, LeverArmsRunFromEntryToImuAndFromImuToExit) {
   const RigidSegment thigh = make_thigh();
   // Travel knee -> hip (right stance, RL order): r1 = knee -> IMU, r2 = IMU -> hip.
-  const LeverArms up = thigh.lever_arms(1, 0);
+  const LeverArms up = thigh.lever_arms(PointId(1), PointId(0));
   expect_vec_near(up.r1, -kKnee);
   expect_vec_near(up.r2, kHip);
 }
 
 TEST(RigidSegment, ReversingDirectionOfTravelSwapsAndNegatesLeverArms) {
   const RigidSegment thigh = make_thigh();
-  const LeverArms ab = thigh.lever_arms(0, 1);
-  const LeverArms ba = thigh.lever_arms(1, 0);
+  const LeverArms ab = thigh.lever_arms(PointId(0), PointId(1));
+  const LeverArms ba = thigh.lever_arms(PointId(1), PointId(0));
   expect_vec_near(ab.r1, -ba.r2);
   expect_vec_near(ab.r2, -ba.r1);
   // The path entry -> IMU -> exit spans the two points in either direction.
@@ -88,7 +88,7 @@ TEST(RigidSegment, ReversingDirectionOfTravelSwapsAndNegatesLeverArms) {
 
 TEST(RigidSegment, WalkEndingAtSegmentHasZeroR2) {
   const RigidSegment thigh = make_thigh();
-  const LeverArms end = thigh.lever_arms(0, kNoPoint);
+  const LeverArms end = thigh.lever_arms(PointId(0), PointId::none());
   expect_vec_near(end.r1, -kHip);
   expect_vec_near(end.r2, Vec3::Zero());
 }
@@ -154,11 +154,11 @@ TEST(FootSegment, RootPassUsesContactAsEntryAndLastFootUsesItAsExit) {
   insole.cop = Vec3(0.05, 0.0, -0.01);
   const Vec3 r_contact = foot.contact_lever_arm(&insole);
   // Root: contact -> IMU -> ankle.
-  const LeverArms root = foot.lever_arms(kContactPoint, 0, &insole);
+  const LeverArms root = foot.lever_arms(PointId::contact(), PointId(0), &insole);
   expect_vec_near(root.r1, r_contact);
   expect_vec_near(root.r2, kAnkle);
   // Last foot of the chain (reverse direction): ankle -> IMU -> contact (eq 28, r_2,7).
-  const LeverArms last = foot.lever_arms(0, kContactPoint, &insole);
+  const LeverArms last = foot.lever_arms(PointId(0), PointId::contact(), &insole);
   expect_vec_near(last.r1, -root.r2);
   expect_vec_near(last.r2, -root.r1);
 }
@@ -240,8 +240,8 @@ TEST(PivotSegment, ContactLeverArmIsConstantFromPivotToImu) {
   insole.cop = Vec3(1.0, 2.0, 3.0);
   expect_vec_near(link.contact_lever_arm(&insole), -pivot);
   // As root it behaves like a walk entering through the pivot point.
-  const LeverArms root = link.lever_arms(kContactPoint, 1);
-  const LeverArms through = link.lever_arms(0, 1);
+  const LeverArms root = link.lever_arms(PointId::contact(), PointId(1));
+  const LeverArms through = link.lever_arms(PointId(0), PointId(1));
   expect_vec_near(root.r1, through.r1);
   expect_vec_near(root.r2, joint);
 }
@@ -269,8 +269,10 @@ TEST(SegmentModels, PerStepCallsDoNotAllocate) {
   Vec3 sum = Vec3::Zero();
   const long before = kinfuse::testing::allocation_count();
   for (int i = 0; i < 100; ++i) {
-    sum += thigh.point(1) + thigh.lever_arms(0, 1).r2 + foot.contact_lever_arm(&insole) +
-           foot.lever_arms(kContactPoint, 0, &insole).r1 + link.contact_lever_arm(nullptr);
+    sum += thigh.point(1) + thigh.lever_arms(PointId(0), PointId(1)).r2 +
+           foot.contact_lever_arm(&insole) +
+           foot.lever_arms(PointId::contact(), PointId(0), &insole).r1 +
+           link.contact_lever_arm(nullptr);
   }
   EXPECT_EQ(kinfuse::testing::allocation_count() - before, 0);
   EXPECT_TRUE(sum.allFinite());

@@ -141,7 +141,9 @@ class Chain {
 
   /// One time step for `frame` (laid out as the RecordingLayout given at build): switching
   /// policy, walk, filters, joint angles. No allocation, no I/O. Throws UsageError before
-  /// initialise() and DataError if the time does not increase (naming both times).
+  /// initialise() and DataError if the time does not increase (naming both times). A root from
+  /// the switching policy that is not a candidate index is a UsageError naming the policy, the
+  /// root it returned, the time and the candidates (it is never clamped to a valid root).
   const ChainOutput& step(const Frame& frame);
   /// The latest output.
   const ChainOutput& output() const;

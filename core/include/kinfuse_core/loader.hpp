@@ -127,21 +127,6 @@ std::string format_manifest(const Manifest& manifest, const std::filesystem::pat
 /// partial manifest is ever seen. Throws DataError naming the file on failure.
 void write_manifest(const Manifest& manifest, const std::filesystem::path& out);
 
-/// The interface type of each plugin kind.
-template <class T>
-constexpr PluginKind kind_of() {
-  if constexpr (std::is_same_v<T, Filter>)
-    return PluginKind::kFilter;
-  else if constexpr (std::is_same_v<T, SegmentModel>)
-    return PluginKind::kSegmentModel;
-  else if constexpr (std::is_same_v<T, SensorDriver>)
-    return PluginKind::kSensorDriver;
-  else {
-    static_assert(std::is_same_v<T, SwitchingPolicy>, "not a plugin interface");
-    return PluginKind::kSwitchingPolicy;
-  }
-}
-
 /// Discovers plugins on search paths and creates plugin objects by name. Not thread-safe: use
 /// one loader from one thread (or guard it).
 class PluginLoader {

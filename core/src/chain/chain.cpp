@@ -19,9 +19,9 @@ std::string where_of(const std::string& where) {
 /// whose centre is point `entry` of this segment's model and point `parent_exit` of the parent's.
 struct WalkStep {
   int segment = 0;
-  int parent = -1;       ///< -1 for the root
-  int entry = kNoPoint;  ///< own point index of the entry joint (root: kContactPoint/kNoPoint)
-  int parent_exit = kNoPoint;  ///< parent's point index of the same joint
+  int parent = -1;      ///< -1 for the root
+  PointId entry;        ///< own point of the entry joint (root: PointId::contact() or none())
+  PointId parent_exit;  ///< parent's point of the same joint
 };
 
 /// One segment's runtime parts.
@@ -35,8 +35,8 @@ struct SegmentRuntime {
 
 /// The joint's point index in each of its two segments.
 struct JointRuntime {
-  int proximal = 0, distal = 0;              ///< segment indices
-  int proximal_point = 0, distal_point = 0;  ///< point indices in the two models
+  int proximal = 0, distal = 0;          ///< segment indices
+  PointId proximal_point, distal_point;  ///< the joint's point in each of the two models
   ClinicalSigns signs;
 };
 
@@ -121,7 +121,23 @@ struct Chain::Impl {
   void build_joints();
   void build_walks();
   void step_segment(const WalkStep& w, const Frame& frame, double dt);
+  [[noreturn]] void bad_root(const RootDecision& d, double t) const;
 };
+
+void Chain::Impl::bad_root(const RootDecision& d, double t) const {
+  std::string names;
+  for (std::size_t c = 0; c < candidates.size(); ++c) {
+    names += (names.empty() ? "" : ", ") + std::to_string(c) + " = " +
+             topology.segments[candidates[c]].name;
+  }
+  std::ostringstream os;
+  os.precision(17);
+  os << "switching policy '" << topology.switching.policy << "'"
+     << where_of(topology.switching.where) << " returned root " << d.root << " at t = " << t
+     << " s, which is not a root candidate (its " << candidates.size() << " candidates: " << names
+     << "); a policy must return an index into the candidates given to configure()";
+  throw UsageError(os.str());
+}
 
 void Chain::Impl::build_plugins(PluginLoader& loader, const RecordingLayout& layout) {
   segments.resize(topology.segments.size());
@@ -159,8 +175,8 @@ void Chain::Impl::build_joints() {
       const int s = end == 0 ? jr.proximal : jr.distal;
       const SegmentSpec& spec = topology.segments[static_cast<std::size_t>(s)];
       const SegmentModel& m = *segments[static_cast<std::size_t>(s)].model;
-      const int p = m.find_point(j.name);
-      if (p < 0) {
+      const PointId p = m.find_point(j.name);
+      if (!p.is_point()) {
         throw DataError(
             "joint '" + j.name + "'" + where_of(j.where) + ": segment '" + spec.name + "'" +
             where_of(spec.where) + " (model " + spec.model + ") has no point named '" + j.name +
@@ -181,13 +197,15 @@ void Chain::Impl::build_walks() {
     std::vector<bool> seen(n, false);
     WalkStep root;
     root.segment = static_cast<int>(candidates[c]);
-    root.entry = segments[candidates[c]].model->has_contact() ? kContactPoint : kNoPoint;
+    root.entry =
+        segments[candidates[c]].model->has_contact() ? PointId::contact() : PointId::none();
     walk.push_back(root);
     seen[candidates[c]] = true;
     for (std::size_t k = 0; k < walk.size(); ++k) {
       const int cur = walk[k].segment;
       for (const JointRuntime& j : joints) {
-        int next = -1, own_point = 0, parent_point = 0;
+        int next = -1;
+        PointId own_point, parent_point;
         if (j.proximal == cur) {
           next = j.distal;
           own_point = j.distal_point;
@@ -224,10 +242,10 @@ void Chain::Impl::step_segment(const WalkStep& w, const Frame& frame, double dt)
   in.acc = rotate(rt.q_si, imu.acc);
   in.mag = rotate(rt.q_si, imu.mag);
   if (w.parent < 0) {
-    if (w.entry == kContactPoint) {
+    if (w.entry.is_contact()) {
       in.a1_earth = Vec3::Zero();  // eq 27: the contact point does not accelerate
       in.a1_known = true;
-      in.r1 = rt.model->lever_arms(kContactPoint, kNoPoint, insole).r1;  // eq 28
+      in.r1 = rt.model->lever_arms(PointId::contact(), PointId::none(), insole).r1;  // eq 28
     } else {
       in.a1_earth = Vec3::Zero();  // free base: unknown entry acceleration
       in.a1_known = false;
@@ -239,11 +257,11 @@ void Chain::Impl::step_segment(const WalkStep& w, const Frame& frame, double dt)
     const InsoleSample* pins =
         prt.insole >= 0 ? &frame.insoles[static_cast<std::size_t>(prt.insole)] : nullptr;
     const SegmentEstimate& pe = out.segments[p];
-    const Vec3 r2 = prt.model->lever_arms(kNoPoint, w.parent_exit, pins).r2;
+    const Vec3 r2 = prt.model->lever_arms(PointId::none(), w.parent_exit, pins).r2;
     // eqs 8-9: the parent's exit joint acceleration in Earth; eq 10: it is this segment's a1
     in.a1_earth = exit_acceleration_earth(pe.q, pe.specific_force, pe.omega, pe.omega_dot, r2);
     in.a1_known = true;
-    in.r1 = rt.model->lever_arms(w.entry, kNoPoint, insole).r1;  // reversal by entry choice
+    in.r1 = rt.model->lever_arms(w.entry, PointId::none(), insole).r1;  // reversal by entry
   }
   out.a1_earth[s] = in.a1_earth;
   out.a1_known[s] = in.a1_known ? 1 : 0;
@@ -437,9 +455,8 @@ const ChainOutput& Chain::step(const Frame& frame) {
     m.loads[c] = ins >= 0 ? frame.insoles[static_cast<std::size_t>(ins)].force : kMissing;
   }
   const RootDecision d = m.policy->update(frame.t, m.loads);
-  const std::size_t c = d.root >= 0 && static_cast<std::size_t>(d.root) < m.candidates.size()
-                            ? static_cast<std::size_t>(d.root)
-                            : 0;
+  if (d.root < 0 || static_cast<std::size_t>(d.root) >= m.candidates.size()) m.bad_root(d, frame.t);
+  const auto c = static_cast<std::size_t>(d.root);
   for (const WalkStep& w : m.walks[c]) m.step_segment(w, frame, dt);
   for (std::size_t j = 0; j < m.joints.size(); ++j) {
     const JointRuntime& jr = m.joints[j];

@@ -6,7 +6,33 @@
 // do I/O or throw for bad measurement values (NaN or infinite inputs are rejected inside the step
 // and reported in the diagnostics; they never reach the state). estimate() and covariance() may be
 // called between steps. A filter never sees the Earth-frame data of other segments except the
-// incoming joint acceleration a1 it is handed.
+// incoming joint acceleration a1 it is handed. Concurrency: see plugin.hpp (distinct instances
+// may run on different threads; one instance is used by one thread at a time; no mutable state
+// shared across instances).
+//
+// Invariants every filter keeps, each enforced by the conformance check named in brackets
+// (sdk/conformance/src/filter_checks.cpp, suite `filter/<name>`):
+// - after initialise(), E_q maps the still accelerometer mean onto Earth +Y (eq 13) and, for a
+//   filter that uses the magnetometer, the still field into the Earth X-Y plane with X > 0 and
+//   earth_field() = q(0) S_B(0) q(0)* (eq 12); StillPeriod::q0, when set, is taken as it is
+//   [startup_consistent_with_gravity_and_field];
+// - SegmentEstimate::q is a unit quaternion after every step: | |q| - 1 | < 1e-6 over 200 s of
+//   fast random motion [quaternion_stays_unit];
+// - covariance() is square, finite, symmetric to 1e-9 of its largest entry, with a non-negative
+//   diagonal; it may be empty (0 x 0) for a filter without one
+//   [covariance_stays_symmetric_and_finite];
+// - a dt that is not positive and finite changes nothing and sets FilterFlag::kBadTimeStep;
+//   time steps from 1 to 40 ms are handled [varying_time_steps_handled];
+// - NaN or infinite samples set their kXMissing flag and never make the state, the estimate or
+//   the covariance non-finite [missing_measurements_do_not_poison_state];
+// - determinism: two instances given the same parameters and inputs give bit-identical
+//   estimates, and initialise() again restarts the filter exactly [same_input_gives_same_output];
+//   the same holds when two instances run on two threads at once
+//   [concurrent_instances_match_sequential];
+// - step(), estimate() and covariance() never allocate once initialise() has run
+//   [no_heap_allocation_in_step];
+// - step() before initialise() throws UsageError; initialise() without a finite accelerometer
+//   mean throws DataError [errors_are_sdk_errors_with_messages].
 #pragma once
 
 #include <cstdint>
@@ -125,8 +151,10 @@ struct SegmentEstimate {
 /// One segment's orientation estimator.
 class KINFUSE_SDK_EXPORT Filter : public Plugin {
  public:
+  /// This interface's plugin kind.
+  static constexpr PluginKind kKind = PluginKind::kFilter;
   ~Filter() override;
-  PluginKind kind() const final { return PluginKind::kFilter; }
+  PluginKind kind() const final { return kKind; }
 
   /// Start-up (eqs 12-13): sets E_q(0) from the still period (or uses still.q0) and fixes the
   /// Earth field B_E. Called once before the first step; calling it again restarts the filter.
@@ -140,8 +168,12 @@ class KINFUSE_SDK_EXPORT Filter : public Plugin {
   /// The latest posterior (the start-up state right after initialise()).
   virtual const SegmentEstimate& estimate() const = 0;
 
-  /// The state covariance P (square, plugin-specific state order documented by the plugin);
-  /// a view of the filter's own storage, valid until the next step.
+  /// The state covariance P: square n x n, column-major, symmetric, finite (see the invariants
+  /// above). Its size and state order are the plugin's own and are documented in the plugin's
+  /// header (e.g. model_ekf: the 18 states of eq 16 in the order [omega, omega_dot, q, q_dot,
+  /// q_ddot]); a host must not assume any order. The conformance suite assumes none either: it
+  /// checks only shape, finiteness, symmetry and the sign of the diagonal, and accepts 0 x 0. A
+  /// view of the filter's own storage, valid until the next step() or initialise().
   virtual Eigen::Map<const Eigen::MatrixXd> covariance() const = 0;
 
   /// The Earth-frame field B_E fixed at start-up (eq 12); NaN if the filter uses none.

@@ -1,5 +1,6 @@
 // Rigid-body kinematics of the method (paper eqs 1, 2, 7-11, 13) and the project's joint-angle
-// convention, as small inline functions shared by the engine, the filters and the simulator.
+// convention (docs/conventions.md), as small inline functions shared by the engine, the filters
+// and the simulator. All are pure functions of their arguments: no state, no allocation.
 #pragma once
 
 #include <algorithm>
@@ -10,9 +11,13 @@
 namespace kinfuse {
 
 /// v rotated by q: q v q* (eqs 3-5, 9).
-inline Vec3 rotate(const Quat& q, const Vec3& v) { return q * v; }
+inline Vec3 rotate(const Quat& q, const Vec3& v) {
+  return q * v;
+}
 /// v rotated by q*: q* v q (eqs 7, 11, 14).
-inline Vec3 rotate_inverse(const Quat& q, const Vec3& v) { return q.conjugate() * v; }
+inline Vec3 rotate_inverse(const Quat& q, const Vec3& v) {
+  return q.conjugate() * v;
+}
 
 /// Eq 1: acceleration of point B from that of point A on the same rigid body,
 /// a_B = a_A + w x (w x r_AB) + w_dot x r_AB (all in one frame).
@@ -25,26 +30,29 @@ inline Vec3 transfer_acceleration(const Vec3& a_A, const Vec3& omega, const Vec3
 /// S_g = q* g_E q (eq 7) and S_a1 = q* E_a1 q (eq 11).
 inline Vec3 accelerometer_model(const Quat& q, const Vec3& a1_earth, const Vec3& omega,
                                 const Vec3& omega_dot, const Vec3& r1) {
-  return transfer_acceleration(rotate_inverse(q, a1_earth - gravity_earth()), omega, omega_dot,
-                               r1);
+  return transfer_acceleration(rotate_inverse(q, a1_earth - gravity_earth()), omega, omega_dot, r1);
 }
 
 /// Eqs 8-9: acceleration of the exit joint centre in the Earth frame, from the segment's
 /// specific force S_a, E_a2 = q (S_a + w x (w x r2) + w_dot x r2 + S_g) q*.
 inline Vec3 exit_acceleration_earth(const Quat& q, const Vec3& specific_force, const Vec3& omega,
                                     const Vec3& omega_dot, const Vec3& r2) {
-  return rotate(q, transfer_acceleration(specific_force, omega, omega_dot, r2)) +
-         gravity_earth();
+  return rotate(q, transfer_acceleration(specific_force, omega, omega_dot, r2)) + gravity_earth();
 }
 
 /// Eq 13: the initial orientation from a still accelerometer mean a0 and field mean B0 (segment
-/// frame): Earth Y along a0, Z along B0 x a0, X = Y x Z. Returns segment-to-Earth E_q(0).
+/// frame): Earth Y along a0, Z along B0 x a0, X = Y x Z. Returns segment-to-Earth E_q(0), whose
+/// rotation matrix has the Earth axes x, y, z (in segment coordinates) as its rows:
+/// rotate(q, a0) is +Y |a0| and rotate(q, B0) lies in the Earth X-Y plane with X > 0.
 /// Requires a0 and B0 finite and not parallel.
 inline Quat startup_orientation(const Vec3& a0, const Vec3& B0) {
   const Vec3 y = a0.normalized();
   const Vec3 z = B0.cross(a0).normalized();
   const Vec3 x = y.cross(z);
-  Mat3 R_ES;  // rows: Earth axes expressed in the segment frame -> R_SE; transpose gives R_ES
+  // Row i of R_ES is Earth axis i written in segment coordinates, so R_ES v_S = [x.v, y.v, z.v]
+  // are the Earth coordinates of v: this matrix already maps segment to Earth (no transpose;
+  // its transpose, with the Earth axes as columns, is R_SE).
+  Mat3 R_ES;
   R_ES.row(0) = x.transpose();
   R_ES.row(1) = y.transpose();
   R_ES.row(2) = z.transpose();
@@ -91,7 +99,7 @@ struct ClinicalSigns {
 };
 
 /// Joint angles in clinical signs (rad): [flexion, adduction, rotation] of the distal segment
-/// relative to the proximal one (method notes section 1).
+/// relative to the proximal one (docs/conventions.md, "Joint angles").
 inline Vec3 clinical_joint_angles(const Quat& q_prox, const Quat& q_dist,
                                   const ClinicalSigns& signs) {
   const Mat3 R_rel = (q_prox.conjugate() * q_dist).toRotationMatrix();

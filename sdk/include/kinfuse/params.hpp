@@ -5,6 +5,20 @@
 // configuration, `kinfuse plugins show NAME` and the docs. The host turns its configuration
 // (YAML, command-line overrides) into RawValue trees and calls validate(); the plugin only ever
 // sees a validated, fully defaulted Params.
+//
+// Invariants, each enforced by the conformance check named in brackets (sdk/conformance, the
+// checks every plugin kind shares; the validation itself is tested in tests/sdk/test_params.cpp):
+// - every declared parameter has a snake_case name, a one-line description, a unit where it is a
+//   physical quantity, a default inside [min, max] and among its choices; names are unique
+//   [parameters_declared_with_defaults_units_ranges];
+// - validate() of the defaults gives a value for every key, and the factory accepts them
+//   [defaults_validate];
+// - a value outside [min, max], of the wrong type or not among the choices, and an unknown key,
+//   are ParameterErrors naming the key [bad_parameter_values_rejected];
+// - a factory given Params of the wrong types throws a kinfuse error, never another exception
+//   [errors_are_sdk_errors_with_messages];
+// - quaternions are given and written scalar first (w x y z) and come out normalised;
+//   format_value() / to_raw() round-trip through validate() exactly.
 #pragma once
 
 #include <cstdint>
@@ -44,14 +58,14 @@ using ParamValue = std::variant<bool, std::int64_t, double, std::string, Vec3, Q
 
 /// Declaration of one parameter.
 struct KINFUSE_SDK_EXPORT ParamSpec {
-  std::string name;                    ///< key in the configuration, snake_case
-  ParamType type = ParamType::kDouble; ///< expected type
+  std::string name;                         ///< key in the configuration, snake_case
+  ParamType type = ParamType::kDouble;      ///< expected type
   std::optional<ParamValue> default_value;  ///< none = the key is required
-  std::string unit;                    ///< SI unit of the value ("rad/s", "m", "" if none)
+  std::string unit;                         ///< SI unit of the value ("rad/s", "m", "" if none)
   double min = -std::numeric_limits<double>::infinity();  ///< inclusive lower bound (numbers)
   double max = std::numeric_limits<double>::infinity();   ///< inclusive upper bound (numbers)
-  std::vector<std::string> choices;    ///< allowed values of a string parameter (empty = any)
-  std::string description;             ///< one line, in the paper's terms
+  std::vector<std::string> choices;  ///< allowed values of a string parameter (empty = any)
+  std::string description;           ///< one line, in the paper's terms
 
   /// True when the configuration must give this key (no default).
   bool required() const { return !default_value.has_value(); }
@@ -60,8 +74,8 @@ struct KINFUSE_SDK_EXPORT ParamSpec {
 /// Convenience constructors for declarations, so a plugin's parameter list reads as a table.
 KINFUSE_SDK_EXPORT ParamSpec param_double(std::string name, double def, std::string unit,
                                           double min, double max, std::string description);
-KINFUSE_SDK_EXPORT ParamSpec param_int(std::string name, std::int64_t def, double min,
-                                       double max, std::string description);
+KINFUSE_SDK_EXPORT ParamSpec param_int(std::string name, std::int64_t def, double min, double max,
+                                       std::string description);
 KINFUSE_SDK_EXPORT ParamSpec param_bool(std::string name, bool def, std::string description);
 KINFUSE_SDK_EXPORT ParamSpec param_string(std::string name, std::string def,
                                           std::vector<std::string> choices,
@@ -80,10 +94,10 @@ KINFUSE_SDK_EXPORT ParamSpec param_required(std::string name, ParamType type, st
 struct KINFUSE_SDK_EXPORT RawValue {
   enum class Kind { kScalar, kList, kMap };
   Kind kind = Kind::kScalar;
-  std::string scalar;                                  ///< text of a scalar
-  std::vector<RawValue> items;                         ///< elements of a list
+  std::string scalar;                                     ///< text of a scalar
+  std::vector<RawValue> items;                            ///< elements of a list
   std::vector<std::pair<std::string, RawValue>> entries;  ///< entries of a map, in order
-  std::string where;                                   ///< origin, for error messages
+  std::string where;                                      ///< origin, for error messages
 
   /// A scalar value with its origin.
   static RawValue make_scalar(std::string text, std::string where = {});

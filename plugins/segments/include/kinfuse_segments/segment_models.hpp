@@ -2,8 +2,8 @@
 //
 // Every model describes one segment by the rotation q_SI from its IMU frame to its segment frame
 // (eqs 3-5) and by named attachment points, each given as the vector from the IMU to the point in
-// the segment frame, m (docs/method-notes.md section 2: r1 = entry point -> IMU, r2 = IMU -> exit
-// point; SegmentModel::lever_arms() forms them from point()). All vectors are stored at
+// the segment frame, m (docs/conventions.md, "Lever arms": r1 = entry point -> IMU, r2 = IMU ->
+// exit point; SegmentModel::lever_arms() forms them from point()). All vectors are stored at
 // construction; point() and contact_lever_arm() only read them and never allocate.
 #pragma once
 
