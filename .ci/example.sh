@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # CI path of the plugin authors' kit: install kinfuse into a temporary prefix, build the
 # out-of-tree example (examples/csv_plugin) against it, and run `kinfuse conformance` on the
-# example from the installed prefix.
+# example from the installed prefix: first through KINFUSE_PLUGIN_PATH on the example's build,
+# then installed by its own install rules (kinfuse_add_plugin) into the prefix and found there.
 #
 #   .ci/example.sh [BUILD_DIR]
 # With BUILD_DIR (an existing, configured kinfuse build tree), that tree is built and installed;
@@ -40,4 +41,12 @@ export KINFUSE_PLUGIN_PATH="$work/example-build"
 
 echo "== the example's own test (ctest in the example build)"
 ctest --test-dir "$work/example-build" --output-on-failure >/dev/null
+
+echo "== installing the example into the kinfuse prefix: found with no search path set"
+cmake --install "$work/example-build" --prefix "$prefix" >/dev/null
+unset KINFUSE_PLUGIN_PATH
+test -f "$prefix/share/kinfuse/docs/conventions.md"
+"$prefix/bin/kinfuse" conformance example_csv \
+  --good "$here/examples/csv_plugin/data/walk_good.csv" \
+  --malformed "$here/examples/csv_plugin/data/walk_malformed.csv" >/dev/null
 echo "example: OK"

@@ -6,6 +6,7 @@
 # <prefix>/lib/kinfuse/plugins/        the in-tree plugins and their manifests
 # <prefix>/bin/                        kinfuse, kinfuse-manifest
 # <prefix>/share/kinfuse/configs/      topologies and run configurations
+# <prefix>/share/kinfuse/docs/         conventions.md, data-format.md (what a plugin follows)
 # <prefix>/share/kinfuse/conformance/  the counting operator new of the allocation checks
 # <prefix>/lib/cmake/kinfuse/          find_package(kinfuse): kinfuse::sdk, kinfuse::conformance,
 #                                      kinfuse::conformance_allocation_hooks, kinfuse::manifest,
@@ -54,16 +55,17 @@ if(TARGET kinfuse-manifest)
   install(TARGETS kinfuse-manifest EXPORT kinfuseTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()
 
-# The in-tree plugins (kinfuse_add_plugin without TEST) with their manifests.
+# The in-tree plugins (kinfuse_add_plugin without TEST): the helper itself installs each with its
+# manifest into ${KINFUSE_PLUGIN_SUBDIR}, the same rule an outside plugin project gets; here they
+# also get an RPATH to the installed SDK.
 get_property(kinfuse_plugin_targets GLOBAL PROPERTY KINFUSE_PLUGIN_TARGETS)
 foreach(t IN LISTS kinfuse_plugin_targets)
   set_target_properties(${t} PROPERTIES INSTALL_RPATH "${kinfuse_rpath_plugin}")
-  install(TARGETS ${t} LIBRARY DESTINATION ${KINFUSE_PLUGIN_SUBDIR})
-  get_target_property(no_manifest ${t} KINFUSE_NO_MANIFEST)
-  if(NOT no_manifest)
-    install(FILES $<TARGET_FILE:${t}>.kinfuse.yaml DESTINATION ${KINFUSE_PLUGIN_SUBDIR})
-  endif()
 endforeach()
+
+# The conventions a plugin follows and the recording format, shipped with the SDK.
+install(FILES ${PROJECT_SOURCE_DIR}/docs/conventions.md ${PROJECT_SOURCE_DIR}/docs/data-format.md
+  DESTINATION ${KINFUSE_INSTALL_DATADIR}/docs)
 
 # Configurations.
 if(IS_DIRECTORY ${PROJECT_SOURCE_DIR}/configs)

@@ -2,7 +2,9 @@
 #                    SOURCES <file>...
 #                    [LINK_LIBRARIES <lib>...]
 #                    [OUTPUT_DIRECTORY <dir>]
+#                    [INSTALL_DESTINATION <dir>]
 #                    [NO_MANIFEST]
+#                    [NO_INSTALL]
 #                    [TEST])
 #
 # Builds a kinfuse plugin library: a shared module compiled with hidden visibility (only the
@@ -12,13 +14,26 @@
 # so the manifest and the factories cannot disagree. The host discovers plugins by reading
 # manifests only; it loads a library when one of its classes is first used.
 #
+# Install rules: `cmake --install` puts the library and its manifest side by side into
+# INSTALL_DESTINATION, by default `${KINFUSE_PLUGIN_SUBDIR}` under the install prefix — the
+# folder the kinfuse tool searches last, `<prefix>/lib/kinfuse/plugins` (the exact relative path
+# comes from the installed kinfuse package). The loader's search order is: $KINFUSE_PLUGIN_PATH
+# (colon separated), the topology's `plugin_paths`, --plugin-path, then
+# `<dir of the kinfuse executable>/../${KINFUSE_PLUGIN_SUBDIR}`. So either install into the kinfuse
+# prefix itself (`cmake --install build --prefix <kinfuse prefix>`: found with no setting), or into
+# a prefix of your own and put `<your prefix>/${KINFUSE_PLUGIN_SUBDIR}` on KINFUSE_PLUGIN_PATH.
+# The manifest names its library relative to its own folder, so the pair moves together. The SDK
+# library needs no RPATH: it is already loaded in any kinfuse host, and the dynamic loader reuses
+# it. NO_INSTALL (and TEST) adds no install rules.
+#
 # Every plugin target is appended to the global property KINFUSE_PLUGIN_TARGETS (the kinfuse
-# tree installs those and runs the conformance suite on each); TEST marks a plugin that exists
-# for the tests only: it goes to KINFUSE_TEST_PLUGIN_TARGETS instead and is never installed.
+# tree runs the conformance suite on each); TEST marks a plugin that exists for the tests only:
+# it goes to KINFUSE_TEST_PLUGIN_TARGETS instead and is never installed.
 #
 # Works in the kinfuse source tree and, after find_package(kinfuse), in an outside project.
 function(kinfuse_add_plugin target)
-  cmake_parse_arguments(ARG "NO_MANIFEST;TEST" "OUTPUT_DIRECTORY" "SOURCES;LINK_LIBRARIES" ${ARGN})
+  cmake_parse_arguments(ARG "NO_MANIFEST;NO_INSTALL;TEST" "OUTPUT_DIRECTORY;INSTALL_DESTINATION"
+                        "SOURCES;LINK_LIBRARIES" ${ARGN})
   if(NOT ARG_SOURCES)
     message(FATAL_ERROR "kinfuse_add_plugin(${target}): SOURCES is required")
   endif()
@@ -70,5 +85,20 @@ function(kinfuse_add_plugin target)
       COMMAND ${tool} $<TARGET_FILE:${target}> $<TARGET_FILE:${target}>.kinfuse.yaml
       COMMENT "Writing manifest of plugin library ${target}"
       VERBATIM)
+  endif()
+  if(NOT ARG_TEST AND NOT ARG_NO_INSTALL)
+    set(destination ${ARG_INSTALL_DESTINATION})
+    if(NOT destination)
+      if(DEFINED KINFUSE_PLUGIN_SUBDIR)
+        set(destination ${KINFUSE_PLUGIN_SUBDIR})
+      else()
+        set(destination lib/kinfuse/plugins)
+      endif()
+    endif()
+    set_target_properties(${target} PROPERTIES KINFUSE_INSTALL_DESTINATION ${destination})
+    install(TARGETS ${target} LIBRARY DESTINATION ${destination})
+    if(NOT ARG_NO_MANIFEST)
+      install(FILES $<TARGET_FILE:${target}>.kinfuse.yaml DESTINATION ${destination})
+    endif()
   endif()
 endfunction()

@@ -11,7 +11,10 @@ add_library(kinfuse::conformance ALIAS kinfuse_conformance)
 target_include_directories(kinfuse_conformance PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(kinfuse_conformance PUBLIC kinfuse_sdk GTest::gtest)
+find_package(Threads REQUIRED)
+# yaml-cpp checks a driver's recording description; private to the library (not in its headers).
+target_link_libraries(kinfuse_conformance PUBLIC kinfuse_sdk GTest::gtest
+                                          PRIVATE yaml-cpp Threads::Threads)
 set_target_properties(kinfuse_conformance PROPERTIES
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
   EXPORT_NAME conformance)

@@ -12,6 +12,22 @@ kinfuse_add_plugin(kinfuse_conformance_test_good TEST
 kinfuse_add_plugin(kinfuse_conformance_test_broken TEST
   SOURCES plugins/test_plugins.cpp OUTPUT_DIRECTORY ${test_plugin_dir})
 target_compile_definitions(kinfuse_conformance_test_broken PRIVATE KINFUSE_CONFORMANCE_TEST_BROKEN)
+kinfuse_add_plugin(kinfuse_conformance_test_shared_state TEST
+  SOURCES plugins/test_plugins.cpp OUTPUT_DIRECTORY ${test_plugin_dir})
+target_compile_definitions(kinfuse_conformance_test_shared_state PRIVATE
+  KINFUSE_CONFORMANCE_TEST_SHARED_STATE)
+
+# Generated-recording drivers: a correct one and one per driver defect (plugins/test_drivers.cpp).
+foreach(defect_and_name IN ITEMS 0:good_driver 1:allocating_driver 2:xyzw_driver
+                                 3:bad_description_driver)
+  string(REPLACE ":" ";" parts ${defect_and_name})
+  list(GET parts 0 defect)
+  list(GET parts 1 name)
+  kinfuse_add_plugin(kinfuse_conformance_test_${name} TEST
+    SOURCES plugins/test_drivers.cpp OUTPUT_DIRECTORY ${test_plugin_dir})
+  target_compile_definitions(kinfuse_conformance_test_${name} PRIVATE
+    KINFUSE_TEST_DRIVER_DEFECT=${defect})
+endforeach()
 
 # The example's driver, built from its sources in this tree (its own CMakeLists is for outside
 # builds against an installed kinfuse).
@@ -31,11 +47,12 @@ set_tests_properties(conformance_suite_names_broken_policy_model_and_driver_chec
 
 set(check_script ${CMAKE_CURRENT_SOURCE_DIR}/expect_checks.cmake)
 function(kinfuse_conformance_test name library)
-  cmake_parse_arguments(ARG "" "" "ARGS;EXPECT_FAIL" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "ARGS;EXPECT_FAIL;EXPECT_OUTPUT" ${ARGN})
   add_test(NAME ${name}
     COMMAND ${CMAKE_COMMAND}
       -DKINFUSE=$<TARGET_FILE:kinfuse> -DLIBRARY=${library}
       "-DARGS=${ARG_ARGS}" "-DEXPECT_FAIL=${ARG_EXPECT_FAIL}"
+      "-DEXPECT_OUTPUT=${ARG_EXPECT_OUTPUT}"
       -P ${check_script})
   set_tests_properties(${name} PROPERTIES LABELS conformance TIMEOUT 300)
 endfunction()
@@ -47,6 +64,33 @@ kinfuse_conformance_test(conformance_names_exactly_the_broken_filter_checks
   EXPECT_FAIL "filter/conformance_broken_filter: parameters declared with defaults units ranges"
               "filter/conformance_broken_filter: quaternion stays unit"
               "filter/conformance_broken_filter: no heap allocation in step")
+kinfuse_conformance_test(conformance_names_exactly_a_filter_with_state_shared_across_instances
+  $<TARGET_FILE:kinfuse_conformance_test_shared_state>
+  EXPECT_FAIL "filter/conformance_shared_state_filter: concurrent instances match sequential")
+# The drivers read their own declared sample (no --good given).
+kinfuse_conformance_test(conformance_passes_correct_driver_reading_its_declared_sample
+  $<TARGET_FILE:kinfuse_conformance_test_good_driver>
+  EXPECT_OUTPUT "\\[PASS\\] sensor_driver/conformance_good_driver: reference quaternions follow gyroscope"
+                "\\[PASS\\] sensor_driver/conformance_good_driver: no heap allocation in read")
+kinfuse_conformance_test(conformance_names_exactly_a_driver_allocating_in_read
+  $<TARGET_FILE:kinfuse_conformance_test_allocating_driver>
+  EXPECT_FAIL "sensor_driver/conformance_allocating_driver: no heap allocation in read")
+kinfuse_conformance_test(conformance_names_exactly_a_driver_storing_reference_quaternions_xyzw
+  $<TARGET_FILE:kinfuse_conformance_test_xyzw_driver>
+  EXPECT_FAIL "sensor_driver/conformance_xyzw_driver: reference quaternions follow gyroscope")
+kinfuse_conformance_test(conformance_names_exactly_a_driver_with_an_invalid_yaml_description
+  $<TARGET_FILE:kinfuse_conformance_test_bad_description_driver>
+  EXPECT_FAIL "sensor_driver/conformance_bad_description_driver: recording description is valid yaml"
+  EXPECT_OUTPUT "is not valid YAML: line 3, column 7: end of sequence flow not found")
+# A file driver without --good and without a declared sample: the checks that need a recording
+# are skipped with a hint naming --good FILE, nothing fails, and no raw exception line appears.
+kinfuse_conformance_test(conformance_without_good_sample_skips_with_a_hint
+  $<TARGET_FILE:kinfuse_conformance_test_example>
+  EXPECT_OUTPUT "\\[SKIP\\] sensor_driver/example_csv: timestamps strictly increase: needs a well-formed sample source[^\n]*--good FILE"
+                "\\[SKIP\\] sensor_driver/example_csv: units are si: [^\n]*--good FILE"
+                "\\[SKIP\\] sensor_driver/example_csv: end of stream signalled: [^\n]*--good FILE"
+                "\\[PASS\\] sensor_driver/example_csv: repeated construction does not leak"
+                "0 failed, [0-9]+ skipped")
 kinfuse_conformance_test(conformance_passes_example_csv_driver
   $<TARGET_FILE:kinfuse_conformance_test_example>
   ARGS --good ${example_dir}/data/walk_good.csv --malformed ${example_dir}/data/walk_malformed.csv)

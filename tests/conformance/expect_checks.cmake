@@ -1,6 +1,8 @@
 # Runs `kinfuse conformance LIBRARY ARGS...` and checks its verdict: with EXPECT_FAIL empty, every
 # check passes (exit 0, "0 failed"); otherwise exactly the checks listed in EXPECT_FAIL
 # ("<kind>/<plugin>: <check>") fail, every other check passes, and the exit code is non-zero.
+# Every regular expression of EXPECT_OUTPUT must match the output, and no GoogleTest exception
+# line ("C++ exception ... thrown") may appear in it.
 execute_process(COMMAND ${KINFUSE} conformance ${LIBRARY} ${ARGS}
   OUTPUT_VARIABLE out ERROR_VARIABLE err RESULT_VARIABLE code)
 message("${out}${err}")
@@ -28,4 +30,12 @@ if(expected AND code EQUAL 0)
 endif()
 if(NOT expected AND NOT code EQUAL 0)
   message(FATAL_ERROR "exit code ${code} although no check failed")
+endif()
+foreach(pattern IN LISTS EXPECT_OUTPUT)
+  if(NOT out MATCHES "${pattern}")
+    message(FATAL_ERROR "the output does not match '${pattern}'")
+  endif()
+endforeach()
+if(out MATCHES "C\\+\\+ exception")
+  message(FATAL_ERROR "a raw GoogleTest exception line in the output")
 endif()

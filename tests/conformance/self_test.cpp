@@ -77,7 +77,7 @@ class SloppyGenerator final : public SensorDriver {
 template <class Kind, class Class>
 void register_class(const std::string& name) {
   conformance::Subject<Kind> s;
-  s.manifest = s.registry = {name, conformance::kind_of<Kind>(), "1.0.0"};
+  s.manifest = s.registry = {name, Kind::kKind, "1.0.0"};
   s.parameters = Class::parameters();
   s.factory = [](const Params& p) -> std::shared_ptr<Kind> { return std::make_shared<Class>(p); };
   conformance::register_checks(s);

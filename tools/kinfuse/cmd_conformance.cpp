@@ -177,7 +177,10 @@ int cmd_conformance(int argc, char** argv) {
   desc.add_options()("help,h", "show this help")(
       "plugin-path", po::value(&o.plugin_paths)->composing(),
       "extra plugin directory (repeatable; searched after $KINFUSE_PLUGIN_PATH)")(
-      "good", po::value(&o.good), "sensor drivers: a well-formed sample source")(
+      "good", po::value(&o.good),
+      "sensor drivers: a well-formed sample source (default: the driver's own "
+      "sample_location(), else the empty location for a generator; without either, the checks "
+      "that read a recording are skipped)")(
       "malformed", po::value(&o.malformed),
       "sensor drivers: a malformed sample source (must give a DataError naming it)")(
       "set", po::value(&o.sets)->composing(),

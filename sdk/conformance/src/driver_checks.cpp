@@ -1,9 +1,15 @@
 // Conformance checks of the SensorDriver kind (sensor_driver.hpp): timestamps, SI units, end of
-// stream, errors naming the source.
+// stream, no allocation in read(), reference quaternions consistent with the gyroscopes, a
+// well-formed recording description, errors naming the source.
+#include <yaml-cpp/yaml.h>
+
+#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <memory>
+#include <sstream>
 
 #include "common.hpp"
 
@@ -27,13 +33,59 @@ std::string source_text(const std::string& location) {
                           : "source '" + location + "'";
 }
 
-/// Opens the good source; fails the check (returning null) if that throws.
-std::shared_ptr<SensorDriver> open_good(const Subject<SensorDriver>& s, Frame* frame) {
+/// The well-formed source the checks read: the one given (Subject::good_location, `--good
+/// FILE`), else the driver's own sample (SensorDriver::sample_location()), else the empty
+/// location if the driver opens it (a generator). `usable` is false when there is none; `hint`
+/// then says how to give one.
+struct GoodSource {
+  bool usable = false;
+  std::string location;
+  std::string hint;
+};
+
+GoodSource good_source(const Subject<SensorDriver>& s) {
+  GoodSource g;
+  if (!s.good_location.empty()) {
+    g.usable = true;
+    g.location = s.good_location;
+    return g;
+  }
+  std::shared_ptr<SensorDriver> d;
+  const Caught made = catch_all([&] { d = make(s); });
+  if (made.outcome != Caught::Outcome::kReturned || !d) {
+    g.hint = "the driver could not be created with the checks' parameters: " + describe(made);
+    return g;
+  }
+  const std::string sample = d->sample_location();
+  if (!sample.empty()) {
+    g.usable = true;
+    g.location = sample;
+    return g;
+  }
+  const Caught c = catch_all([&] { d->open(std::string()); });
+  if (c.outcome == Caught::Outcome::kReturned) {
+    g.usable = true;  // a generator: the empty location is its source
+    return g;
+  }
+  g.hint =
+      "needs a well-formed sample source, and the driver declares none "
+      "(sample_location() is empty) and cannot open an empty location: give one with "
+      "`kinfuse conformance ... --good FILE` (Subject::good_location in-process)";
+  return g;
+}
+
+/// Skips the running check (returning from it) when there is no good source.
+#define KINFUSE_REQUIRE_GOOD_SOURCE(s, g) \
+  const GoodSource g = good_source(s);    \
+  if (!g.usable) GTEST_SKIP() << g.hint
+
+/// Opens the good source `location`; fails the check (returning null) if that throws.
+std::shared_ptr<SensorDriver> open_good(const Subject<SensorDriver>& s, const std::string& location,
+                                        Frame* frame) {
   auto d = make(s);
-  const Caught c = catch_all([&] { d->open(s.good_location); });
+  const Caught c = catch_all([&] { d->open(location); });
   if (c.outcome != Caught::Outcome::kReturned) {
-    ADD_FAILURE() << "opening " << source_text(s.good_location) << " " << describe(c)
-                  << (s.good_location.empty() ? " (give a sample with --good FILE)" : "");
+    ADD_FAILURE() << "opening " << source_text(location) << " " << describe(c);
     return nullptr;
   }
   frame->resize_for(d->layout());
@@ -42,16 +94,17 @@ std::shared_ptr<SensorDriver> open_good(const Subject<SensorDriver>& s, Frame* f
 
 /// Reads every frame of the good source, calling `on_frame` on each; false after a failure.
 template <class F>
-bool read_all(const Subject<SensorDriver>& s, F&& on_frame, std::size_t* count) {
+bool read_all(const Subject<SensorDriver>& s, const std::string& location, F&& on_frame,
+              std::size_t* count) {
   Frame frame;
-  auto d = open_good(s, &frame);
+  auto d = open_good(s, location, &frame);
   if (!d) return false;
   *count = 0;
   for (;;) {
     bool more = false;
     const Caught c = catch_all([&] { more = d->read(frame); });
     if (c.outcome != Caught::Outcome::kReturned) {
-      ADD_FAILURE() << "reading frame " << *count << " of " << source_text(s.good_location) << " "
+      ADD_FAILURE() << "reading frame " << *count << " of " << source_text(location) << " "
                     << describe(c);
       return false;
     }
@@ -66,13 +119,14 @@ bool read_all(const Subject<SensorDriver>& s, F&& on_frame, std::size_t* count) 
 }
 
 void check_timestamps(const Subject<SensorDriver>& s) {
+  KINFUSE_REQUIRE_GOOD_SOURCE(s, good);
   double previous = -INFINITY;
   std::size_t bad = 0;
   std::string first_bad;
   std::size_t index = 0;
   std::size_t n = 0;
   const bool ok = read_all(
-      s,
+      s, good.location,
       [&](const SensorDriver&, const Frame& f) {
         if (!std::isfinite(f.t) || !(f.t > previous)) {
           if (bad++ == 0) {
@@ -85,7 +139,7 @@ void check_timestamps(const Subject<SensorDriver>& s) {
       },
       &n);
   if (!ok) return;
-  EXPECT_GT(n, 0u) << source_text(s.good_location) << " gave no frame at all";
+  EXPECT_GT(n, 0u) << source_text(good.location) << " gave no frame at all";
   EXPECT_EQ(bad, 0u) << bad << " timestamps do not strictly increase; first at " << first_bad;
 }
 
@@ -96,6 +150,7 @@ double median(std::vector<double> v) {
 }
 
 void check_units(const Subject<SensorDriver>& s) {
+  KINFUSE_REQUIRE_GOOD_SOURCE(s, good);
   std::vector<std::vector<double>> acc;
   std::vector<std::vector<double>> gyr;
   std::vector<double> dts;
@@ -109,7 +164,7 @@ void check_units(const Subject<SensorDriver>& s) {
   double previous = NAN;
   std::size_t n = 0;
   const bool ok = read_all(
-      s,
+      s, good.location,
       [&](const SensorDriver& d, const Frame& f) {
         if (!any_frame) imu_names = d.layout().imu_sources;
         any_frame = true;
@@ -141,7 +196,7 @@ void check_units(const Subject<SensorDriver>& s) {
       },
       &n);
   if (!ok || !any_frame) {
-    if (ok) ADD_FAILURE() << source_text(s.good_location) << " gave no frame at all";
+    if (ok) ADD_FAILURE() << source_text(good.location) << " gave no frame at all";
     return;
   }
   if (!dts.empty()) {
@@ -175,8 +230,9 @@ void check_units(const Subject<SensorDriver>& s) {
 }
 
 void check_end_of_stream(const Subject<SensorDriver>& s) {
+  KINFUSE_REQUIRE_GOOD_SOURCE(s, good);
   Frame frame;
-  auto d = open_good(s, &frame);
+  auto d = open_good(s, good.location, &frame);
   if (!d) return;
   std::size_t n = 0;
   bool more = true;
@@ -224,9 +280,10 @@ void check_errors(const Subject<SensorDriver>& s) {
   const Caught early = catch_all([&] { (void)d->read(frame); });
   EXPECT_NE(early.outcome, Caught::Outcome::kOtherException)
       << "read() before open() " << describe(early) << " instead of a kinfuse::UsageError";
-  if (!s.good_location.empty()) {
+  const GoodSource good = good_source(s);
+  if (good.usable && !good.location.empty()) {
     const std::string missing =
-        (std::filesystem::path(s.good_location).parent_path() / "no_such_file_conformance.csv")
+        (std::filesystem::path(good.location).parent_path() / "no_such_file_conformance.csv")
             .string();
     auto m = make(s);
     const Caught c = catch_all([&] { m->open(missing); });
@@ -238,13 +295,184 @@ void check_errors(const Subject<SensorDriver>& s) {
   }
 }
 
+void check_no_allocation(const Subject<SensorDriver>& s) {
+  KINFUSE_REQUIRE_GOOD_SOURCE(s, good);
+  if (!internal::allocation_counting_ready()) return;
+  Frame frame;
+  auto d = open_good(s, good.location, &frame);
+  if (!d) return;
+  constexpr std::size_t kWarmUp = 5;       // a driver may allocate while its first frames arrive
+  constexpr std::size_t kCounted = 20000;  // frames counted after the warm-up (at most)
+  std::size_t n = 0;
+  bool more = true;
+  const Caught warm = catch_all([&] {
+    while (n < kWarmUp && (more = d->read(frame))) ++n;
+  });
+  ASSERT_EQ(warm.outcome, Caught::Outcome::kReturned) << "reading " << describe(warm);
+  if (!more) GTEST_SKIP() << source_text(good.location) << " has only " << n << " frames";
+  std::size_t counted = 0;
+  double sum = 0.0;
+  const std::uint64_t before = internal::allocations_now();
+  const Caught c = catch_all([&] {
+    while (counted < kCounted && d->read(frame)) {
+      ++counted;
+      sum += frame.t;
+    }
+  });
+  const std::uint64_t count = internal::allocations_now() - before;
+  ASSERT_EQ(c.outcome, Caught::Outcome::kReturned) << "reading " << describe(c);
+  EXPECT_EQ(count, 0u) << count << " heap allocations in " << counted
+                       << " calls of read() after the first " << kWarmUp
+                       << " frames (none allowed once the frame is sized, t sum " << sum << ")";
+}
+
+/// Body-frame angular rate of the rotation from a to b over dt: 2 log(a* b) / dt, rad/s.
+Vec3 rate_between(const Quat& a, const Quat& b, double dt) {
+  Quat d = (a.conjugate() * b).normalized();
+  if (d.w() < 0.0) d.coeffs() = -d.coeffs();
+  const Eigen::AngleAxisd aa(d);
+  return aa.axis() * (aa.angle() / dt);
+}
+
+/// One reference source paired with the IMU of the same name: the body rates both give.
+struct RatePairs {
+  std::vector<Vec3> gyr;  ///< mean gyroscope rate over each interval, IMU frame
+  std::vector<Vec3> ref;  ///< rate from consecutive reference orientations, reference body frame
+};
+
+void check_reference_rates(const Subject<SensorDriver>& s) {
+  KINFUSE_REQUIRE_GOOD_SOURCE(s, good);
+  std::vector<std::string> names;  // the reference sources (a copy: the driver goes)
+  std::vector<int> imu_of;         // per reference source: IMU index of the same name, or -1
+  std::vector<RatePairs> pairs;
+  Frame previous;
+  bool have_previous = false;
+  std::size_t n = 0;
+  constexpr double kMinRate = 0.3;  // rad/s: slower intervals say little about the axis
+  const bool ok = read_all(
+      s, good.location,
+      [&](const SensorDriver& d, const Frame& f) {
+        if (imu_of.empty() && !d.layout().reference_quats.empty()) {
+          const RecordingLayout& l = d.layout();
+          names = l.reference_quats;
+          for (const std::string& r : l.reference_quats) {
+            const auto it = std::find(l.imu_sources.begin(), l.imu_sources.end(), r);
+            imu_of.push_back(
+                it == l.imu_sources.end() ? -1 : static_cast<int>(it - l.imu_sources.begin()));
+          }
+          pairs.resize(imu_of.size());
+        }
+        if (have_previous) {
+          const double dt = f.t - previous.t;
+          for (std::size_t r = 0; r < imu_of.size() && dt > 0.0; ++r) {
+            if (imu_of[r] < 0) continue;
+            const auto i = static_cast<std::size_t>(imu_of[r]);
+            const ReferenceOrientation& a = previous.reference_quats[r];
+            const ReferenceOrientation& b = f.reference_quats[r];
+            const ImuSample& g0 = previous.imus[i];
+            const ImuSample& g1 = f.imus[i];
+            if (!a.valid || !b.valid || !g0.gyr.allFinite() || !g1.gyr.allFinite()) continue;
+            const Vec3 gyr = 0.5 * (g0.gyr + g1.gyr);
+            if (gyr.norm() < kMinRate) continue;
+            const Vec3 ref = rate_between(a.q, b.q, dt);
+            if (!ref.allFinite()) continue;
+            pairs[r].gyr.push_back(gyr);
+            pairs[r].ref.push_back(ref);
+          }
+        }
+        previous = f;
+        have_previous = true;
+      },
+      &n);
+  if (!ok) return;
+  int judged = 0;
+  std::string skipped;
+  for (std::size_t r = 0; r < pairs.size(); ++r) {
+    const RatePairs& p = pairs[r];
+    constexpr std::size_t kMinPairs = 50;
+    if (p.gyr.size() < kMinPairs) continue;
+    // The rotation R that best maps the gyroscope rates onto the reference rates (Kabsch): the
+    // constant mounting between the IMU frame and the frame the reference describes.
+    Mat3 H = Mat3::Zero();
+    Mat3 scatter = Mat3::Zero();
+    for (std::size_t k = 0; k < p.gyr.size(); ++k) {
+      H += p.gyr[k] * p.ref[k].transpose();
+      scatter += p.gyr[k] * p.gyr[k].transpose();
+    }
+    // Rotation about one fixed axis only cannot tell a wrong component order from the right one.
+    const Eigen::JacobiSVD<Mat3> axes(scatter);
+    if (axes.singularValues()(1) < 0.02 * axes.singularValues()(0)) {
+      skipped += (skipped.empty() ? "" : ", ") + names[r] + " (rotates about one axis only)";
+      continue;
+    }
+    const Eigen::JacobiSVD<Mat3> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    Mat3 fix = Mat3::Identity();
+    fix(2, 2) = (svd.matrixV() * svd.matrixU().transpose()).determinant() < 0.0 ? -1.0 : 1.0;
+    const Mat3 R = svd.matrixV() * fix * svd.matrixU().transpose();
+    std::vector<double> errors;
+    std::vector<double> norms;
+    for (std::size_t k = 0; k < p.gyr.size(); ++k) {
+      errors.push_back((p.ref[k] - R * p.gyr[k]).norm());
+      norms.push_back(p.ref[k].norm());
+    }
+    const double ratio = median(errors) / median(norms);
+    ++judged;
+    constexpr double kMaxRatio = 0.5;
+    EXPECT_LT(ratio, kMaxRatio)
+        << "reference orientation '" << names[r] << "' does not turn as IMU '" << names[r]
+        << "' measures: the median rate mismatch is " << ratio
+        << " of the median rate after the best constant mounting rotation (" << p.gyr.size()
+        << " intervals above " << kMinRate
+        << " rad/s): is the quaternion read in the wrong order (x y z w instead of w x y z) or "
+           "conjugated?";
+  }
+  if (judged == 0) {
+    GTEST_SKIP() << "no reference orientation to compare with a gyroscope (it needs a "
+                    "<name>_ref_q source with an IMU source of the same name that turns about "
+                    "more than one axis"
+                 << (skipped.empty() ? "" : ": " + skipped) << ")";
+  }
+}
+
+void check_description(const Subject<SensorDriver>& s) {
+  KINFUSE_REQUIRE_GOOD_SOURCE(s, good);
+  Frame frame;
+  auto d = open_good(s, good.location, &frame);
+  if (!d) return;
+  std::string text;
+  const Caught c = catch_all([&] { text = d->recording_description(); });
+  ASSERT_EQ(c.outcome, Caught::Outcome::kReturned) << "recording_description() " << describe(c);
+  if (text.empty()) return;  // the source carries none
+  try {
+    const YAML::Node root = YAML::Load(text);
+    EXPECT_TRUE(root.IsMap() || root.IsNull())
+        << "recording_description() is YAML but its top level is not a map (a description maps "
+           "keys such as `recording:` or segment names to values)";
+  } catch (const YAML::Exception& e) {
+    std::istringstream lines(text);
+    std::string line;
+    for (int i = 0; i <= e.mark.line && std::getline(lines, line); ++i) {
+    }
+    ADD_FAILURE() << "recording_description() is not valid YAML: line " << e.mark.line + 1
+                  << ", column " << e.mark.column + 1 << ": " << e.msg << " (the line reads '"
+                  << line << "')";
+  }
+}
 }  // namespace
 
 void register_checks(const Subject<SensorDriver>& subject) {
   const std::string location = subject.good_location;
   internal::register_common_checks<SensorDriver>(
       subject, [location](const std::shared_ptr<SensorDriver>& d) {
-        d->open(location);
+        // Without a good source (nothing given, no sample declared, the empty location refused)
+        // the rounds only construct and destroy the driver.
+        const std::string where = location.empty() ? d->sample_location() : location;
+        try {
+          d->open(where);
+        } catch (const Error&) {
+          if (!location.empty()) throw;
+          return;
+        }
         Frame frame;
         frame.resize_for(d->layout());
         for (int i = 0; i < 5 && d->read(frame); ++i) {
@@ -259,6 +487,9 @@ void register_checks(const Subject<SensorDriver>& subject) {
   add("timestamps_strictly_increase", check_timestamps);
   add("units_are_si", check_units);
   add("end_of_stream_signalled", check_end_of_stream);
+  add("no_heap_allocation_in_read", check_no_allocation);
+  add("reference_quaternions_follow_gyroscope", check_reference_rates);
+  add("recording_description_is_valid_yaml", check_description);
   add("malformed_source_gives_data_error_naming_it", check_malformed);
 }
 

@@ -1,9 +1,12 @@
 // Conformance checks of the Filter kind (filter.hpp): start-up (eqs 12-13), unit quaternion,
-// time steps, missing measurements, determinism, no allocation in step().
+// time steps, missing measurements, determinism (also across instances and threads), no
+// allocation in step().
+#include <barrier>
 #include <cmath>
 #include <limits>
 #include <memory>
 #include <sstream>
+#include <thread>
 
 #include "common.hpp"
 #include "motion.hpp"
@@ -244,6 +247,79 @@ void check_determinism(const Subject<Filter>& s) {
   }
 }
 
+/// The concurrency rule (plugin.hpp): instances share no mutable state, so two of them stepped
+/// alternately on one thread, or at the same time on two threads, give exactly what each gives
+/// alone.
+void check_concurrency(const Subject<Filter>& s) {
+  MotionOptions oa;
+  oa.steps = 2000;
+  oa.gyr_noise = 0.02;
+  oa.acc_noise = 0.1;
+  oa.mag_noise = 1.0;
+  oa.seed = 21;
+  MotionOptions ob = oa;
+  ob.seed = 22;
+  ob.rate_amplitude = 2.0 * oa.rate_amplitude;
+  const internal::Motion ma = make_motion(oa);
+  const internal::Motion mb = make_motion(ob);
+  const std::size_t steps = std::min(ma.inputs.size(), mb.inputs.size());
+  const auto alone_a = record(*make(s), ma);
+  const auto alone_b = record(*make(s), mb);
+
+  // Alternately, on this thread.
+  {
+    auto a = make(s);
+    auto b = make(s);
+    a->initialise(still_at(ma.q0));
+    b->initialise(still_at(mb.q0));
+    for (std::size_t i = 0; i < steps; ++i) {
+      const bool da = !same(a->step(ma.inputs[i]), alone_a[i]);
+      const bool db = !same(b->step(mb.inputs[i]), alone_b[i]);
+      if (da || db) {
+        ADD_FAILURE() << "two instances stepped alternately on one thread differ from the same "
+                         "runs made one after the other, at step "
+                      << i
+                      << ": the plugin keeps mutable state shared across instances (static "
+                         "or global data), which plugin.hpp forbids";
+        return;
+      }
+    }
+  }
+
+  // At the same time, on two threads, meeting every few steps so that their steps interleave.
+  std::vector<SegmentEstimate> thread_a(steps);
+  std::vector<SegmentEstimate> thread_b(steps);
+  std::barrier sync(2);
+  constexpr std::size_t kMeetEvery = 8;
+  auto run = [&](const internal::Motion& m, std::vector<SegmentEstimate>* out, Caught* caught) {
+    auto f = make(s);
+    *caught = catch_all([&] {
+      f->initialise(still_at(m.q0));
+      for (std::size_t i = 0; i < steps; ++i) {
+        if (i % kMeetEvery == 0) sync.arrive_and_wait();
+        (*out)[i] = f->step(m.inputs[i]);
+      }
+    });
+    if (caught->outcome != Caught::Outcome::kReturned) sync.arrive_and_drop();
+  };
+  Caught ca;
+  Caught cb;
+  std::thread ta(run, std::cref(ma), &thread_a, &ca);
+  std::thread tb(run, std::cref(mb), &thread_b, &cb);
+  ta.join();
+  tb.join();
+  ASSERT_EQ(ca.outcome, Caught::Outcome::kReturned) << "stepping on a thread " << describe(ca);
+  ASSERT_EQ(cb.outcome, Caught::Outcome::kReturned) << "stepping on a thread " << describe(cb);
+  for (std::size_t i = 0; i < steps; ++i) {
+    if (!same(thread_a[i], alone_a[i]) || !same(thread_b[i], alone_b[i])) {
+      ADD_FAILURE() << "two instances stepped at the same time on two threads differ from the "
+                       "same runs made one after the other, at step "
+                    << i << ": distinct instances must be able to run concurrently (plugin.hpp)";
+      return;
+    }
+  }
+}
+
 void check_no_allocation(const Subject<Filter>& s) {
   if (!internal::allocation_counting_ready()) return;
   MotionOptions o;
@@ -311,6 +387,7 @@ void register_checks(const Subject<Filter>& subject) {
   add("varying_time_steps_handled", check_time_steps);
   add("missing_measurements_do_not_poison_state", check_missing);
   add("same_input_gives_same_output", check_determinism);
+  add("concurrent_instances_match_sequential", check_concurrency);
   add("no_heap_allocation_in_step", check_no_allocation);
 }
 

@@ -104,17 +104,17 @@ void check_round_trip(const Subject<SegmentModel>& s) {
     }
     if (spec.type == ParamType::kVec3Map) {
       for (const auto& [name, v] : p1.get_vec3_map(spec.name)) {
-        const int i = m1->find_point(name);
-        ASSERT_GE(i, 0) << "point '" << name << "' given in '" << spec.name
-                        << "' is not found by find_point()";
-        EXPECT_LT((m1->point(static_cast<std::size_t>(i)) - v).norm(), 1e-12)
-            << "point '" << name << "' reads back as [" << m1->point(i).transpose() << "], given ["
-            << v.transpose() << "]";
+        const PointId i = m1->find_point(name);
+        ASSERT_TRUE(i.is_point()) << "point '" << name << "' given in '" << spec.name
+                                  << "' is not found by find_point()";
+        EXPECT_LT((m1->point(i.index()) - v).norm(), 1e-12)
+            << "point '" << name << "' reads back as [" << m1->point(i.index()).transpose()
+            << "], given [" << v.transpose() << "]";
       }
     }
   }
-  EXPECT_EQ(m1->find_point("no_such_point_conformance"), kNoPoint)
-      << "find_point() of an unknown name is not kNoPoint";
+  EXPECT_EQ(m1->find_point("no_such_point_conformance"), PointId::none())
+      << "find_point() of an unknown name is not PointId::none()";
   // A second model from the first one's parameters written back as configuration values.
   RawParams written;
   for (const auto& [key, value] : p1.values()) written.emplace_back(key, to_raw(value));
@@ -133,7 +133,7 @@ void check_round_trip(const Subject<SegmentModel>& s) {
       }
       if (spec.type == ParamType::kVec3Map) {
         Vec3Map map = p1.get_vec3_map(key);
-        for (auto& [name, v] : map) v = m1->point(static_cast<std::size_t>(m1->find_point(name)));
+        for (auto& [name, v] : map) v = m1->point(m1->find_point(name).index());
         value = to_raw(ParamValue(map));
       }
     }
@@ -155,14 +155,14 @@ void check_reversal(const Subject<SegmentModel>& s) {
   std::shared_ptr<SegmentModel> m;
   const Caught c = catch_all([&] { m = build(s, geometry_params(s)); });
   ASSERT_EQ(c.outcome, Caught::Outcome::kReturned) << "building the model " << describe(c);
-  std::vector<int> ends;
-  for (std::size_t i = 0; i < m->point_count(); ++i) ends.push_back(static_cast<int>(i));
-  if (m->has_contact()) ends.push_back(kContactPoint);
+  std::vector<PointId> ends;
+  for (std::size_t i = 0; i < m->point_count(); ++i) ends.push_back(PointId(i));
+  if (m->has_contact()) ends.push_back(PointId::contact());
   ASSERT_GE(ends.size(), 2u) << "the model has fewer than two ends (points or contact) to test";
   const InsoleSample ins = insole_sample();
   constexpr double kTol = 1e-12;
-  for (int entry : ends) {
-    for (int exit : ends) {
+  for (PointId entry : ends) {
+    for (PointId exit : ends) {
       if (entry == exit) continue;
       for (const InsoleSample* insole : {static_cast<const InsoleSample*>(nullptr), &ins}) {
         const LeverArms fwd = m->lever_arms(entry, exit, insole);
@@ -177,12 +177,15 @@ void check_reversal(const Subject<SegmentModel>& s) {
       }
       // The sum r1 + r2 is the vector from entry to exit, whatever the IMU's place.
       const LeverArms a = m->lever_arms(entry, exit, &ins);
-      const Vec3 entry_pos = entry == kContactPoint ? -m->contact_lever_arm(&ins) : m->point(entry);
-      const Vec3 exit_pos = exit == kContactPoint ? -m->contact_lever_arm(&ins) : m->point(exit);
+      auto position = [&](PointId p) {
+        return p.is_contact() ? Vec3(-m->contact_lever_arm(&ins)) : m->point(p.index());
+      };
+      const Vec3 entry_pos = position(entry);
+      const Vec3 exit_pos = position(exit);
       EXPECT_LT((a.r1 + a.r2 - (exit_pos - entry_pos)).norm(), kTol)
           << "r1 + r2 is not the vector from the entry to the exit point";
     }
-    const LeverArms end = m->lever_arms(entry, kNoPoint, &ins);
+    const LeverArms end = m->lever_arms(entry, PointId::none(), &ins);
     EXPECT_EQ(end.r2, Vec3::Zero()) << "a pass that ends here has a non-zero r2";
   }
   if (m->has_contact()) {
@@ -196,13 +199,16 @@ void check_no_allocation(const Subject<SegmentModel>& s) {
   if (!internal::allocation_counting_ready()) return;
   auto m = build(s, geometry_params(s));
   const InsoleSample ins = insole_sample();
-  const int n = static_cast<int>(m->point_count());
+  const std::size_t n = m->point_count();
   const std::uint64_t before = internal::allocations_now();
   double sum = 0.0;
   for (int k = 0; k < 1000; ++k) {
-    for (int entry = -1; entry < n; ++entry) {
-      if (entry == kContactPoint && !m->has_contact()) continue;
-      const LeverArms a = m->lever_arms(entry, (entry + 1) % std::max(n, 1), &ins);
+    if (m->has_contact() && n > 0) {
+      const LeverArms a = m->lever_arms(PointId::contact(), PointId(0), &ins);
+      sum += a.r1.x() + a.r2.y();
+    }
+    for (std::size_t entry = 0; entry < n; ++entry) {
+      const LeverArms a = m->lever_arms(PointId(entry), PointId((entry + 1) % n), &ins);
       sum += a.r1.x() + a.r2.y();
     }
   }
@@ -221,7 +227,7 @@ void register_checks(const Subject<SegmentModel>& subject) {
   internal::register_common_checks<SegmentModel>(
       subject, [](const std::shared_ptr<SegmentModel>& m) {
         for (std::size_t i = 0; i < m->point_count(); ++i)
-          (void)m->lever_arms(static_cast<int>(i), kNoPoint);
+          (void)m->lever_arms(PointId(i), PointId::none());
       });
   const auto s = std::make_shared<const Subject<SegmentModel>>(subject);
   const std::string suite = internal::suite_of(s->manifest);

@@ -3,7 +3,10 @@
 // deliberate defects that the suite must name exactly:
 //   - its quaternion is integrated as q + q_dot dt and never renormalised (quaternion stays unit);
 //   - it appends to a growing history inside step() (no heap allocation in step);
-//   - its parameter `gain` is declared without a unit (parameters declared with ...).
+//   - its parameter `gain` is declared without a unit (parameters declared with ...);
+// and `conformance_shared_state_filter`, a correct filter except that its angular-acceleration
+// estimate differentiates the gyroscope against a previous sample kept in a static shared by all
+// instances (concurrent instances match sequential).
 #include <cmath>
 #include <vector>
 
@@ -17,7 +20,7 @@ namespace kinfuse::conformance_test {
 namespace {
 
 /// A gravity-aided gyro integrator (Mahony-style tilt correction), no magnetometer.
-template <bool kBroken>
+template <bool kBroken, bool kShared = false>
 class TiltFilter final : public Filter {
  public:
   explicit TiltFilter(const Params& p) : gain_(p.get_double("gain")) {}
@@ -35,6 +38,7 @@ class TiltFilter final : public Filter {
     est_.q = still.q0 ? still.q0->normalized() : startup_orientation_gravity_only(still.acc);
     P_ = 0.01 * Mat3::Identity();
     history_.clear();
+    previous_gyr() = Vec3::Zero();
     started_ = true;
   }
 
@@ -70,6 +74,8 @@ class TiltFilter final : public Filter {
         est_.q = (est_.q * Quat(Eigen::AngleAxisd(angle, w.normalized()))).normalized();
       }
     }
+    est_.omega_dot = in.gyr.allFinite() ? Vec3((in.gyr - previous_gyr()) / in.dt) : Vec3::Zero();
+    if (in.gyr.allFinite()) previous_gyr() = in.gyr;
     est_.omega = w;
     P_ = 0.99 * P_ + 1e-4 * in.dt * Mat3::Identity();
     est_.diagnostics.covariance_trace = P_.trace();
@@ -84,7 +90,18 @@ class TiltFilter final : public Filter {
   bool uses_magnetometer() const override { return false; }
 
  private:
+  /// The previous gyroscope sample: the instance's own, or (the defect) one for all instances.
+  Vec3& previous_gyr() {
+    if constexpr (kShared) {
+      static Vec3 shared = Vec3::Zero();  // trivially destructible; shared across instances
+      return shared;
+    } else {
+      return previous_gyr_;
+    }
+  }
+
   double gain_;
+  Vec3 previous_gyr_ = Vec3::Zero();
   SegmentEstimate est_;
   Mat3 P_ = Mat3::Identity();
   std::vector<double> history_;
@@ -179,11 +196,16 @@ class PointsModel final : public SegmentModel {
 
 using GoodFilter = TiltFilter<false>;
 using BrokenFilter = TiltFilter<true>;
+using SharedStateFilter = TiltFilter<false, true>;
 
 }  // namespace
 }  // namespace kinfuse::conformance_test
 
-#if defined(KINFUSE_CONFORMANCE_TEST_BROKEN)
+#if defined(KINFUSE_CONFORMANCE_TEST_SHARED_STATE)
+KINFUSE_PLUGIN_LIBRARY(KINFUSE_PLUGIN_CLASS(kinfuse::conformance_test::SharedStateFilter,
+                                            "conformance_shared_state_filter", kFilter, "1.0.0",
+                                            "Filter with state shared across instances (tests)"));
+#elif defined(KINFUSE_CONFORMANCE_TEST_BROKEN)
 KINFUSE_PLUGIN_LIBRARY(KINFUSE_PLUGIN_CLASS(kinfuse::conformance_test::BrokenFilter,
                                             "conformance_broken_filter", kFilter, "1.0.0",
                                             "Deliberately broken filter (conformance tests)"));

@@ -46,25 +46,8 @@ struct Metadata {
   std::string version;                    ///< the plugin's own version, "1.0.0"
 };
 
-/// The PluginKind of an interface type (Filter, SensorDriver, SwitchingPolicy, SegmentModel).
-template <class Kind>
-constexpr PluginKind kind_of();
-template <>
-constexpr PluginKind kind_of<Filter>() {
-  return PluginKind::kFilter;
-}
-template <>
-constexpr PluginKind kind_of<SensorDriver>() {
-  return PluginKind::kSensorDriver;
-}
-template <>
-constexpr PluginKind kind_of<SwitchingPolicy>() {
-  return PluginKind::kSwitchingPolicy;
-}
-template <>
-constexpr PluginKind kind_of<SegmentModel>() {
-  return PluginKind::kSegmentModel;
-}
+/// The PluginKind of an interface type: Kind::kKind (kinfuse::kind_of, plugin.hpp).
+using ::kinfuse::kind_of;
 
 /// Builds one plugin object from validated parameters (may throw kinfuse errors).
 template <class Kind>
@@ -83,8 +66,10 @@ struct Subject {
   /// Values the checks use over the defaults (e.g. a required parameter, or a short duration
   /// for a generator driver), as the configuration would give them.
   RawParams base_params;
-  /// SensorDriver only: location of a well-formed sample source (empty for a generator that
-  /// takes no location) and of a malformed one (empty: that check is skipped).
+  /// SensorDriver only: location of a well-formed sample source and of a malformed one. With
+  /// good_location empty the checks read the driver's sample_location(), else the empty location
+  /// (a generator); a driver that has neither gets the checks that need a source skipped, with a
+  /// hint. With malformed_location empty that check is skipped.
   std::string good_location;
   std::string malformed_location;
 };
@@ -146,15 +131,15 @@ void register_check(const std::string& suite, const std::string& name, std::func
 /// Registers the conformance checks of class `Class` (kind interface `Kind`, e.g. Filter), built
 /// with `new Class(params)` and declared by `Class::parameters()`, at static-initialisation time
 /// of a test program.
-#define KINFUSE_CONFORMANCE(Class, Kind, name, version)                                     \
-  static const bool kinfuse_conformance_registered_##Class = [] {                           \
-    ::kinfuse::conformance::Subject<::kinfuse::Kind> subject;                               \
-    subject.manifest = {name, ::kinfuse::conformance::kind_of<::kinfuse::Kind>(), version}; \
-    subject.registry = subject.manifest;                                                    \
-    subject.parameters = Class::parameters();                                               \
-    subject.factory = [](const ::kinfuse::Params& p) -> std::shared_ptr<::kinfuse::Kind> {  \
-      return std::make_shared<Class>(p);                                                    \
-    };                                                                                      \
-    ::kinfuse::conformance::register_checks(subject);                                       \
-    return true;                                                                            \
+#define KINFUSE_CONFORMANCE(Class, Kind, name, version)                                    \
+  static const bool kinfuse_conformance_registered_##Class = [] {                          \
+    ::kinfuse::conformance::Subject<::kinfuse::Kind> subject;                              \
+    subject.manifest = {name, ::kinfuse::Kind::kKind, version};                            \
+    subject.registry = subject.manifest;                                                   \
+    subject.parameters = Class::parameters();                                              \
+    subject.factory = [](const ::kinfuse::Params& p) -> std::shared_ptr<::kinfuse::Kind> { \
+      return std::make_shared<Class>(p);                                                   \
+    };                                                                                     \
+    ::kinfuse::conformance::register_checks(subject);                                      \
+    return true;                                                                           \
   }()
