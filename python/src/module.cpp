@@ -163,16 +163,17 @@ py::dict run_arrays_py(const std::string& config, const std::vector<std::string>
                             " rows, column '" + names[0] + "' has " + std::to_string(rows));
     columns.push_back({names[i], a.data()});
   }
-  // A text description is what the driver carries; a file is merged after it (precedence as
-  // for a recording file with --description).
+  // A text description is what the driver carries; an explicit file replaces it (the one
+  // precedence rule of run_assembly.hpp).
   const bool text = description_kind == 2;
   RunRequest r = request_of(config, overrides, text ? 0 : description_kind,
                             text ? std::string() : description, plugin_paths);
   EstimatesTable t;
   {
     py::gil_scoped_release nogil;  // `arrays` keeps the data alive; no refcounts touched here
-    MemoryDriver driver(std::move(columns), rows, text ? description : std::string(), name);
-    t = run_source(r, driver, name, rows);
+    auto driver = std::make_shared<MemoryDriver>(std::move(columns), rows,
+                                                 text ? description : std::string(), name);
+    t = run_source(r, std::move(driver), name, rows);
   }
   return table_dict(std::move(t));
 }

@@ -16,6 +16,7 @@
 #include "kinfuse_core/eval/paper.hpp"
 #include "kinfuse_core/eval/report.hpp"
 #include "kinfuse_core/recording_writer.hpp"
+#include "kinfuse_core/run_assembly.hpp"
 #include "kinfuse_core/topology.hpp"
 
 #ifndef KINFUSE_PY_LIB_TO_BIN
@@ -90,62 +91,29 @@ auto config_phase(F&& f) -> decltype(f()) {
   }
 }
 
-/// The topology's own plugin directories, resolved against its folder (as cmd_run does).
-std::vector<fs::path> config_plugin_paths(const fs::path& config) {
-  return config_phase([&] {
-    std::vector<fs::path> out;
-    const core::Topology raw = core::parse_topology(core::load_config_file(config));
-    for (const fs::path& p : raw.plugin_paths)
-      out.push_back(p.is_relative() ? config.parent_path() / p : p);
-    return out;
-  });
+/// The run's inputs as run_assembly.hpp takes them (the one assembly the command uses too).
+core::RunInputs run_inputs(const RunRequest& r) {
+  core::RunInputs in;
+  in.topology = r.config;
+  in.overrides = r.overrides;
+  if (r.description.kind == Description::Kind::kFile)
+    in.description = fs::path(r.description.value);
+  if (r.description.kind == Description::Kind::kText) in.description_text = r.description.value;
+  in.plugin_paths = r.plugin_paths;
+  const fs::path bundled = bundled_plugin_dir();
+  if (!bundled.empty()) in.plugin_paths.push_back(bundled);
+  return in;
 }
 
-std::vector<fs::path> run_search_paths(const RunRequest& r) {
-  std::vector<fs::path> extra = r.plugin_paths;
-  for (auto& p : config_plugin_paths(r.config)) extra.push_back(std::move(p));
-  return plugin_search_paths(extra);
-}
-
-/// Topology file, recording description, overrides (core::assemble_topology's precedence);
-/// a description given as text takes the place of the description file.
-core::Topology assemble(const RunRequest& r, const std::optional<fs::path>& recording,
-                        const std::string& driver_description) {
-  return config_phase([&] {
-    if (r.description.kind != Description::Kind::kText) {
-      core::TopologyRequest request;
-      request.topology = r.config;
-      request.recording = recording;
-      if (r.description.kind == Description::Kind::kFile)
-        request.description = fs::path(r.description.value);
-      request.overrides = r.overrides;
-      return core::assemble_topology(request, driver_description);
-    }
-    core::Topology t = core::parse_topology(core::load_config_file(r.config));
-    if (t.where.empty()) t.where = r.config.string();
-    for (auto& p : t.plugin_paths)
-      if (p.is_relative()) p = r.config.parent_path() / p;
-    if (!driver_description.empty())
-      core::apply_description(t,
-                              core::parse_config_text(driver_description, "<driver description>"));
-    core::apply_description(t, core::parse_config_text(r.description.value, "<description>"));
-    for (const std::string& text : r.overrides) core::apply_override(t, core::parse_override(text));
-    core::check_topology(t);
-    return t;
-  });
-}
-
-EstimatesTable run_with(const RunRequest& r, SensorDriver& driver, core::PluginLoader& loader,
-                        const std::optional<fs::path>& recording, const std::string& name,
-                        std::size_t expected_rows) {
-  const core::Topology topology = assemble(r, recording, driver.recording_description());
-  auto chain = config_phase(
-      [&] { return std::make_unique<core::Chain>(topology, driver.layout(), loader, name); });
+/// Assembles (errors before the first sample become ConfigErrors) and runs into a table.
+EstimatesTable run_assembled(const RunRequest& r, core::RunInputs inputs,
+                             std::size_t expected_rows) {
+  core::AssembledRun run = config_phase([&] { return core::assemble_run(inputs); });
   TableSink sink(expected_rows);
   core::RunOptions options;
   if (r.poll) options.progress = [&](double, std::size_t) { r.poll(); };
   options.progress_every = 4096;
-  const core::RunSummary summary = core::run_recording(*chain, driver, sink, options);
+  const core::RunSummary summary = core::run_recording(*run.chain, *run.driver, sink, options);
   sink.table.summary = summary;
   return std::move(sink.table);
 }
@@ -192,22 +160,23 @@ std::vector<fs::path> plugin_search_paths(const std::vector<fs::path>& extra) {
 }
 
 EstimatesTable run_file(const RunRequest& r, const fs::path& recording) {
-  core::PluginLoader loader(run_search_paths(r));
-  std::shared_ptr<SensorDriver> driver =
-      loader.create<SensorDriver>(r.driver, RawParams{}, "sensor driver " + r.driver);
-  driver->open(recording.string());
+  core::RunInputs inputs = run_inputs(r);
+  inputs.recording = recording.string();
+  inputs.driver = r.driver;
   // A first guess at the row count (about 500 bytes a row), to avoid most regrowth.
   std::error_code ec;
   const auto bytes = fs::file_size(recording, ec);
   const std::size_t guess = ec ? 0 : static_cast<std::size_t>(bytes / 500);
-  return run_with(r, *driver, loader, recording, recording.string(), guess);
+  return run_assembled(r, std::move(inputs), guess);
 }
 
-EstimatesTable run_source(const RunRequest& r, SensorDriver& source, const std::string& name,
-                          std::size_t expected_rows) {
-  core::PluginLoader loader(run_search_paths(r));
-  source.open(name);
-  return run_with(r, source, loader, std::nullopt, name, expected_rows);
+EstimatesTable run_source(const RunRequest& r, std::shared_ptr<SensorDriver> source,
+                          const std::string& name, std::size_t expected_rows) {
+  source->open(name);
+  core::RunInputs inputs = run_inputs(r);
+  inputs.recording_name = name;
+  inputs.source = std::move(source);
+  return run_assembled(r, std::move(inputs), expected_rows);
 }
 
 std::vector<core::PluginDescription> list_plugins(const std::vector<fs::path>& extra) {

@@ -76,8 +76,8 @@ std::filesystem::path bundled_executable();
 EstimatesTable run_file(const RunRequest& request, const std::filesystem::path& recording);
 /// `kinfuse run` on an already constructed source (the in-memory driver); `name` labels it
 /// in messages; `expected_rows` sizes the table once.
-EstimatesTable run_source(const RunRequest& request, SensorDriver& source, const std::string& name,
-                          std::size_t expected_rows);
+EstimatesTable run_source(const RunRequest& request, std::shared_ptr<SensorDriver> source,
+                          const std::string& name, std::size_t expected_rows);
 
 /// Every discovered plugin.
 std::vector<core::PluginDescription> list_plugins(

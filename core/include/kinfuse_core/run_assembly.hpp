@@ -41,6 +41,11 @@ struct RunInputs {
   std::string recording_name;  ///< the recording in messages; empty = `recording`
   std::optional<std::filesystem::path> description;  ///< explicit description file (replaces
                                                      ///< the one beside the recording)
+  std::string description_text;  ///< explicit description as YAML text (e.g. from Python);
+                                 ///< replaces every other, like `description`
+  /// An already opened source (e.g. an in-memory driver): used instead of creating the driver
+  /// by name, so `driver` and `driver_params` must be empty. May be null.
+  std::shared_ptr<SensorDriver> source;
   std::string driver;                      ///< SensorDriver name; empty = from the configuration
   std::vector<std::string> driver_params;  ///< "KEY=VALUE" (`--driver-param`), applied in order
   std::vector<std::filesystem::path> plugin_paths;  ///< extra plugin directories
@@ -51,6 +56,7 @@ struct RunInputs {
 enum class DescriptionSource {
   kNone,      ///< no description
   kExplicit,  ///< RunInputs::description
+  kText,      ///< RunInputs::description_text
   kDriver,    ///< the text the driver carries (SensorDriver::recording_description())
   kBeside,    ///< `<trial>_description.yaml` beside the recording
 };
@@ -59,7 +65,7 @@ enum class DescriptionSource {
 struct ChosenDescription {
   DescriptionSource source = DescriptionSource::kNone;
   std::filesystem::path file;  ///< the file (kExplicit, kBeside)
-  std::string text;            ///< the YAML text (kDriver)
+  std::string text;            ///< the YAML text (kDriver, kText)
 };
 
 /// The description-precedence rule (see the file comment): explicit file, else the driver's own

@@ -471,8 +471,8 @@ TrialResult run_trial(const VariantSpec& variant, const RecordingSpec& recording
     const std::size_t cols = 2 + 6 * J + 8 * K;
     const std::size_t ref_cols = 3 * J + 4 * K;
     SpillFile spill(cols);
-    events::GaitEventDetector detector(events::feet_of(topology, layout),
-                                       events::thresholds_of(topology));
+    events::GaitEventDetector detector(events::feet_of(run.topology, layout),
+                                       events::thresholds_of(run.topology));
     PlausibilityCheck plausibility(chain);
     std::vector<WorldAlignmentAccumulator> align(K);
     std::deque<std::vector<double>> pending;  // reference rows read but not yet stepped

@@ -39,6 +39,9 @@ void apply_chosen(Topology& t, const ChosenDescription& d) {
     case DescriptionSource::kDriver:
       apply_description(t, parse_config_text(d.text, "<description of the sensor driver>"));
       return;
+    case DescriptionSource::kText:
+      apply_description(t, parse_config_text(d.text, "<recording description>"));
+      return;
     case DescriptionSource::kNone:
       return;
   }
@@ -239,26 +242,45 @@ AssembledRun assemble_run(const RunInputs& in) {
   // name and parameters: topology, the description file (explicit or beside the recording: it
   // may name the driver), the overrides, then --driver / --driver-param.
   const std::filesystem::path recording(in.recording);
+  if (in.description && !in.description_text.empty()) {
+    throw UsageError("a run takes one recording description: a file or a text, not both");
+  }
+  auto chosen = [&](std::string_view driver_description) {
+    if (in.description_text.empty()) {
+      return choose_description(in.description, driver_description, recording);
+    }
+    ChosenDescription d;
+    d.source = DescriptionSource::kText;
+    d.text = in.description_text;
+    return d;
+  };
   Topology with_file = file;
-  const ChosenDescription file_choice = choose_description(in.description, {}, recording);
-  apply_chosen(with_file, file_choice);
+  apply_chosen(with_file, chosen({}));
   for (const std::string& text : in.overrides) apply_override(with_file, parse_override(text));
   apply_driver_inputs(with_file, in);
   for (const auto& note : with_file.notes) {
     if (note.find("sensor driver") != std::string::npos) add_note(run.notes, note);
   }
   const DriverSpec& driver = with_file.driver;
-  run.driver_name = driver.name.empty() ? "csv" : driver.name;
-  check_plugin(*run.loader, run.driver_name, PluginKind::kSensorDriver,
-               "sensor driver" + where_of(driver.where));
-  run.driver = run.loader->create<SensorDriver>(
-      run.driver_name, driver.params, "sensor driver " + run.driver_name + where_of(driver.where));
-  run.driver->open(in.recording);
+  if (in.source) {
+    if (!in.driver.empty() || !in.driver_params.empty()) {
+      throw UsageError("a run with its own opened source takes no --driver or --driver-param");
+    }
+    run.driver_name = "<caller's source>";
+    run.driver = in.source;
+  } else {
+    run.driver_name = driver.name.empty() ? "csv" : driver.name;
+    check_plugin(*run.loader, run.driver_name, PluginKind::kSensorDriver,
+                 "sensor driver" + where_of(driver.where));
+    run.driver = run.loader->create<SensorDriver>(
+        run.driver_name, driver.params,
+        "sensor driver " + run.driver_name + where_of(driver.where));
+    run.driver->open(in.recording);
+  }
   const RecordingLayout& layout = run.driver->layout();
 
   // The topology: the file, ONE description, the overrides, the driver options.
-  run.description =
-      choose_description(in.description, run.driver->recording_description(), recording);
+  run.description = chosen(run.driver->recording_description());
   Topology t = file;
   apply_chosen(t, run.description);
   for (const std::string& text : in.overrides) apply_override(t, parse_override(text));
