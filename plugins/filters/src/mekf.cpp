@@ -22,7 +22,7 @@ ParamTable<Mekf::Settings> Mekf::parameter_table() {
                       "bias random walk density: Q of b is this^2 dt; default 2e-4 (MEMS bias "
                       "wandering a few 0.1 deg/s per hour)"),
          &S::bias_noise);
-  t.bind(param_double("bias_max_rate", 0.5, "rad/s", 0.0, 100.0,
+  t.bind(param_double("bias_max_rate", 0.0, "rad/s", 0.0, 100.0,
                       "the accelerometer corrects the bias only while |w| is below this: above "
                       "it the unmodelled lever-arm acceleration (w x (w x r), w_dot x r) of a "
                       "free segment would enter the bias; 0 = always"),

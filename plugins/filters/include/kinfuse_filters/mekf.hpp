@@ -10,10 +10,10 @@
 //  - Accelerometer: the kinematic model of eq 2 with a1 rotated in with q (eq 11), w = gyro - b at
 //    this sample and w_dot from the differentiated gyroscope (the RateDifferentiator of
 //    common.hpp; its noise through r1 is added to R). H = [[S_a_grav]x, -d(w x (w x r1))/dw].
-//  - Magnetometer (`mag_update`): `heading` (default), heading only: the measured field direction
+//  - Magnetometer (`mag_update`): `heading`, heading only: the measured field direction
 //    is rotated to Earth with q and its horizontal part compared with that of E_B (eq 12): the
 //    scalar innovation is the angle about Earth Y between them, so a disturbed field cannot tilt
-//    the inclination; `full_vector`: eq 14 on the field direction, three rows,
+//    the inclination; `full_vector` (default; measured better): eq 14, three rows,
 //    H = [[q* E_B q]x, 0]. A sample failing the disturbance test (MagDisturbanceDetector) is not
 //    used (kMagRejected, kMagDisturbed).
 //  - Accelerometer gate, adaptive noise and rest detection (online bias: a zero-rate row on the

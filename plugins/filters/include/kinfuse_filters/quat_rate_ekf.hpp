@@ -21,10 +21,11 @@
 //    result as the batch update, no matrix inverse), P ← P - b b^T / s per row, symmetrised.
 //  - h uses the normalised quaternion in eqs 7, 11 and 14 (they are rotations), so the
 //    accelerometer cannot pull |q| away from 1.
-//  - Magnetometer (`mag_update`): `heading` (default) uses only the heading of the field, one
+//  - Magnetometer (`mag_update`): `heading` uses only the heading of the field, one
 //    scalar row: the angle about Earth Y between the horizontal parts of q S_B q* and E_B, so the
 //    inclination comes from the accelerometer alone and a disturbed field cannot tilt it;
-//    `full_vector` is the paper's eq 14 on the field direction S_B/|S_B| against E_B/|E_B|
+//    `full_vector` (default; measured better) is the paper's eq 14 on the field direction
+//    S_B/|S_B| against E_B/|E_B|
 //    (eq 12), three rows. Either way a sample that fails the disturbance test
 //    (MagDisturbanceDetector: norm and dip against a learned reference) is not used
 //    (kMagRejected, kMagDisturbed).
