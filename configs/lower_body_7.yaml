@@ -45,11 +45,7 @@ segments:                    # configuration order = the RL walk order of the pa
       imu_height: 0.05       # height h of the IMU above the sole, m (required, eq 28)
       default_cop: [0.05, 0.0, 0.0]  # COP used when the insole sample is missing, m (default 0)
     filter: model_ekf        # Filter plugin: the paper's EKF
-    filter_params:           # its parameters (others: `kinfuse plugins show model_ekf`)
-      mag_dip_gate: 0.087    # rad (5 deg): the gait-lab field bends by tens of degrees near the
-                             # floor; a tighter dip test than the 10 deg default rejects it
-      mag_noise: 0.2         # field-direction rows (eq 14): residual inhomogeneity of an indoor
-                             # field along the walk, well above the sensor noise (default 0.05)
+    filter_params: {}        # its parameters (defaults: `kinfuse plugins show model_ekf`)
   - name: r_shank
     imu: r_shank
     model: rigid             # rigid segment, no ground contact
@@ -59,7 +55,7 @@ segments:                    # configuration order = the RL walk order of the pa
         r_knee: [-0.02, 0.20, -0.05]
         r_ankle: [-0.02, -0.238, -0.05]
     filter: model_ekf
-    filter_params: {mag_dip_gate: 0.087, mag_noise: 0.2}
+    filter_params: {}
   - name: r_thigh
     imu: r_thigh
     model: rigid
@@ -69,7 +65,7 @@ segments:                    # configuration order = the RL walk order of the pa
         r_hip: [-0.02, 0.20, -0.07]
         r_knee: [-0.02, -0.236, -0.07]
     filter: model_ekf
-    filter_params: {mag_dip_gate: 0.087, mag_noise: 0.2}
+    filter_params: {}
   - name: hat
     imu: hat                 # IMU on the lower back (sacrum)
     model: rigid
@@ -79,7 +75,7 @@ segments:                    # configuration order = the RL walk order of the pa
         r_hip: [0.10, -0.08, 0.085]
         l_hip: [0.10, -0.08, -0.085]
     filter: model_ekf
-    filter_params: {mag_dip_gate: 0.087, mag_noise: 0.2}
+    filter_params: {}
   - name: l_thigh
     imu: l_thigh
     model: rigid
@@ -89,7 +85,7 @@ segments:                    # configuration order = the RL walk order of the pa
         l_hip: [-0.02, 0.20, 0.07]
         l_knee: [-0.02, -0.236, 0.07]
     filter: model_ekf
-    filter_params: {mag_dip_gate: 0.087, mag_noise: 0.2}
+    filter_params: {}
   - name: l_shank
     imu: l_shank
     model: rigid
@@ -99,7 +95,7 @@ segments:                    # configuration order = the RL walk order of the pa
         l_knee: [-0.02, 0.20, 0.05]
         l_ankle: [-0.02, -0.238, 0.05]
     filter: model_ekf
-    filter_params: {mag_dip_gate: 0.087, mag_noise: 0.2}
+    filter_params: {}
   - name: l_foot
     imu: l_foot
     insole: l_insole
@@ -112,7 +108,7 @@ segments:                    # configuration order = the RL walk order of the pa
       imu_height: 0.05
       default_cop: [0.05, 0.0, 0.0]
     filter: model_ekf
-    filter_params: {mag_dip_gate: 0.087, mag_noise: 0.2}
+    filter_params: {}
 
 joints:                      # each joint's centre is the point of that name in both segments
   - name: r_ankle
