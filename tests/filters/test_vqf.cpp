@@ -221,6 +221,32 @@ TEST(Vqf, LastingFieldChangeInMotionBecomesTheNewReference) {
   EXPECT_NEAR(f.mag_ref_norm(), 0.7 * kField.norm(), 0.01 * kField.norm());
 }
 
+TEST(Vqf, DisturbanceLongerThanMaxRejectionTimeIsUsedAtReducedGain) {
+  // At rest (so no new reference can be learned: that needs mag_new_min_gyr of motion), from 5 s
+  // on a field 40% stronger and turned 30 deg about the vertical: rejected for
+  // mag_max_rejection_time = 60 s, then used with tau_mag x mag_rejection_factor = 18 s.
+  Vqf f = make_vqf();
+  f.initialise(still_at(Quat::Identity()));
+  const Vec3 turned = 1.4 * (Quat(Eigen::AngleAxisd(30.0 * kDeg, Vec3::UnitY())) * kField);
+  double heading_at_64 = -1.0;
+  for (int k = 1; k <= 12000; ++k) {
+    const double t = 0.01 * k;
+    const SegmentEstimate& e =
+        f.step(sample(Quat::Identity(), Vec3::Zero(), Vec3::Zero(), t >= 5.0 ? turned : kField));
+    const bool dist = e.diagnostics.flags.has(FilterFlag::kMagDisturbed);
+    if (t > 5.1 && t < 64.9) {
+      EXPECT_TRUE(dist) << t;
+    }
+    if (t > 65.2) {
+      EXPECT_FALSE(dist) << t;
+    }
+    if (k == 6400) heading_at_64 = heading_error_deg(Quat::Identity(), e.q);
+  }
+  EXPECT_LT(heading_at_64, 0.1);  // untouched for the whole rejection time
+  // 55 s at the halved gain: 30 deg x (1 - exp(-55/18)) = 28.6 deg toward the new field.
+  EXPECT_NEAR(heading_error_deg(Quat::Identity(), f.estimate().q), 28.6, 0.5);
+}
+
 TEST(Vqf, SustainedTranslationalAccelerationDoesNotTilt) {
   // Fixed orientation, horizontal back-and-forth acceleration of 5 m/s^2 and 3 m/s^2 (two axes)
   // at 0.5 and 1 Hz for a minute. The second-order low-pass in I (cut-off 0.075 Hz) attenuates

@@ -462,7 +462,7 @@ const SegmentEstimate& Vqf::step(const FilterInput& in) {
     rest_gyr_state_.settle(rest_coef_, rest_gyr_lp_);
     rest_acc_state_.settle(rest_coef_, acc_ok ? in.acc : acc_lp_);
     if (mag_lp_started_) mag_lp_state_.settle(mag_coef_, Vec2(mag_norm_lp_, mag_dip_lp_));
-  } else if (std::abs(dt - acc_coef_.dt) > 1e-9 * acc_coef_.dt) {
+  } else if (std::abs(dt - acc_coef_.dt) > 1e-3 * acc_coef_.dt) {  // rounding jitter: keep
     update_coefficients(dt);
   }
 
