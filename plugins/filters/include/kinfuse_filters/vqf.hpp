@@ -134,7 +134,7 @@ class Vqf final : public Filter {
   double mag_new_first_time_, mag_new_min_gyr_, mag_min_undisturbed_time_;
   double mag_max_rejection_time_, mag_rejection_factor_, heading_sigma_mag_;
 
-  // Time-step dependent coefficients (recomputed only when dt changes).
+  // Time-step dependent coefficients (recomputed when dt changes by more than 0.1 %).
   vqf_detail::Butter2 acc_coef_, rest_coef_, mag_coef_;
   double k_mag_ = 0.0, k_mag_ref_ = 0.0;
   double bias_v_ = 0.0, bias_w_motion_ = 0.0, bias_w_vertical_ = 0.0, bias_w_rest_ = 0.0;
