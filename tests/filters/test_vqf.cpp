@@ -1,7 +1,9 @@
 // The `vqf` filter on analytic motions with known answers: constant rotation, rest with a gyro
 // bias, motion bias estimation, a magnetic disturbance switched on and off, a lasting change of
 // the field (re-acquisition), sustained translational acceleration, the eq-2 compensation for
-// chain use, start-up (eq 13), NaN robustness and the covariance it exposes.
+// chain use, start-up (eq 13, and the published start), NaN robustness and the covariance it
+// exposes. The steady-state tests use the "still" start (the state known from the first sample);
+// the published start (the default) has its own test.
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
@@ -21,6 +23,7 @@ const Vec3 kField(20.0, -40.0, 0.0);  // E_B, uT: horizontal part along +X, dipp
 
 Vqf make_vqf(std::vector<std::pair<std::string, ParamValue>> set = {}) {
   Params p = defaults("test", Vqf::parameters());
+  p.set("startup", std::string("still"));
   for (auto& [k, v] : set) p.set(k, v);
   return Vqf(p);
 }
@@ -74,6 +77,50 @@ TEST(Vqf, StartupIsEq13AndStepBeforeInitialiseThrows) {
   StillPeriod bad = still_at(kTilted);
   bad.acc.x() = kMissing;
   EXPECT_THROW(f.initialise(bad), DataError);
+}
+
+TEST(Vqf, PublishedStartSetsOrientationFromFirstSampleAveragesHeadingAndLearnsReference) {
+  // Default start: no orientation and no magnetic reference; the first sample sets the
+  // inclination (mean start of the low-pass) and the heading (gain 1, eq 13's convention).
+  Vqf f = make_vqf({{"startup", std::string("published")}});
+  f.initialise(still_at(kTilted));
+  const SegmentEstimate& e1 = f.step(sample(kTilted, Vec3::Zero()));
+  EXPECT_LT(angle_between(e1.q, kTilted) / kDeg, 1e-6);
+  EXPECT_TRUE(e1.diagnostics.flags.has(FilterFlag::kMagDisturbed));  // no reference yet
+  EXPECT_EQ(f.mag_ref_norm(), 0.0);
+  // A field turned 10 deg about the vertical from then on: the heading gain is 1/N, so after
+  // 100 more samples the heading is the mean of 1 x 0 and 100 x 10 deg (the "still" start,
+  // which already has a reference, moves by 10 (1 - exp(-1 s / tau_mag)) = 1.05 deg).
+  const Vec3 turned = Quat(Eigen::AngleAxisd(10.0 * kDeg, Vec3::UnitY())) * kField;
+  Vqf g = make_vqf();
+  g.initialise(still_at(kTilted));
+  for (int k = 1; k <= 100; ++k) {
+    f.step(sample(kTilted, Vec3::Zero(), Vec3::Zero(), turned));
+    g.step(sample(kTilted, Vec3::Zero(), Vec3::Zero(), turned));
+  }
+  EXPECT_NEAR(heading_error_deg(kTilted, f.estimate().q), 10.0 * 100.0 / 101.0, 0.02);
+  EXPECT_NEAR(heading_error_deg(kTilted, g.estimate().q), 10.0 * (1.0 - std::exp(-1.0 / 9.0)),
+              0.02);
+  EXPECT_FALSE(g.mag_disturbed());
+  // The reference norm and dip are learned after mag_new_first_time = 5 s of a steady field
+  // while turning faster than mag_new_min_gyr (here 40 deg/s about the vertical).
+  Vqf h = make_vqf({{"startup", std::string("published")}});
+  h.initialise(still_at(Quat::Identity()));
+  const Vec3 w(0.0, 40.0 * kDeg, 0.0);
+  double accepted_at = -1.0;
+  for (int k = 1; k <= 1000; ++k) {
+    const double t = 0.01 * k;
+    const Quat q(Eigen::AngleAxisd(w.y() * t, Vec3::UnitY()));
+    const SegmentEstimate& e = h.step(sample(q, w));
+    EXPECT_LT(heading_error_deg(q, e.q), 0.5) << t;
+    EXPECT_LT(inclination_error_deg(q, e.q), 0.05) << t;
+    if (accepted_at < 0.0 && !e.diagnostics.flags.has(FilterFlag::kMagDisturbed)) accepted_at = t;
+  }
+  EXPECT_GT(accepted_at, 5.0);
+  EXPECT_LT(accepted_at, 5.8);  // + the rest low-pass reaching 20 deg/s
+  EXPECT_NEAR(h.mag_ref_norm(), kField.norm(), 1e-3 * kField.norm());
+  EXPECT_NEAR(h.mag_ref_dip(), std::atan2(kField.y(), kField.x()), 1e-3);
+  EXPECT_NEAR((h.earth_field() - kField).norm(), 0.0, 0.01 * kField.norm());
 }
 
 TEST(Vqf, ConstantRotationTrackedWithinATenthDegreeOverOneMinute) {

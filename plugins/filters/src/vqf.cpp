@@ -93,6 +93,11 @@ std::vector<ParamSpec> Vqf::parameters() {
       param_bool("motion_bias_estimation", true,
                  "estimate the gyro bias in motion from the inclination correction"),
       param_bool("rest_bias_estimation", true, "estimate the gyro bias while at rest"),
+      param_string("startup", "published", {"published", "still"},
+                   "start-up: \"published\" as the published VQF (no magnetic reference at "
+                   "the start, mean-like low-passes and heading gain over the first time "
+                   "constants); \"still\" from the still period (eq 13, the still field as the "
+                   "first magnetic reference)"),
       param_bool("use_startup_bias", true,
                  "start the bias estimate at the still-period mean rate (StillPeriod::gyr)"),
       param_bool("compensate_a1", true,
@@ -163,6 +168,7 @@ Vqf::Vqf(const Params& p)
       use_mag_(p.get_bool("use_magnetometer")),
       use_startup_bias_(p.get_bool("use_startup_bias")),
       compensate_a1_(p.get_bool("compensate_a1")),
+      published_start_(p.get_string("startup") == "published"),
       bias_sigma_init_(p.get_double("bias_sigma_init")),
       bias_forgetting_time_(p.get_double("bias_forgetting_time")),
       bias_clip_(p.get_double("bias_clip")),
@@ -224,7 +230,8 @@ void Vqf::initialise(const StillPeriod& still) {
     q0 = startup_orientation_gravity_only(still.acc);
   }
   bias_ = (use_startup_bias_ && all_finite(still.gyr)) ? clip(still.gyr, bias_clip_) : Vec3::Zero();
-  restart(still.acc, have_mag ? still.mag : Vec3(kMissing, kMissing, kMissing), q0);
+  restart(still.acc, have_mag ? still.mag : Vec3(kMissing, kMissing, kMissing), q0,
+          published_start_ && !still.q0.has_value());
   rest_gyr_lp_ = all_finite(still.gyr) ? still.gyr : Vec3::Zero();
   initialised_ = true;
   estimate_ = SegmentEstimate{};
@@ -233,10 +240,11 @@ void Vqf::initialise(const StillPeriod& still) {
 }
 
 // Puts every state at its steady value for a body at rest in orientation q0 with mean samples
-// acc and mag (mag NaN: no heading reference yet); bias_ is kept.
-void Vqf::restart(const Vec3& acc, const Vec3& mag, const Quat& q0) {
+// acc and mag (mag NaN: no heading reference yet); bias_ is kept. published: the published
+// start instead (no orientation, no magnetic reference, mean start of the low-passes).
+void Vqf::restart(const Vec3& acc, const Vec3& mag, const Quat& q0, bool published) {
   q_gyr_ = Quat::Identity();
-  q_acc_ = q0;
+  q_acc_ = published ? Quat::Identity() : q0;
   delta_ = 0.0;
   q_ = q0;
   acc_lp_ = acc;  // q_gyr = identity: I_a = S_a
@@ -246,8 +254,18 @@ void Vqf::restart(const Vec3& acc, const Vec3& mag, const Quat& q0) {
   bias_P_ = Mat3::Identity() * bias_sigma_init_ * bias_sigma_init_;
   rest_t_ = 0.0;
   rest_ = false;
-  if (all_finite(mag)) {
+  mean_start_ = published;
+  k_mag_init_ = published ? 1.0 : 0.0;
+  if (published) {
+    field_earth_ = Vec3(kMissing, kMissing, kMissing);
+    heading_ref_ = 0.0;  // eq 13's convention: E's X along the field's horizontal part
+    heading_ref_set_ = true;
+    mag_ref_norm_ = 0.0;
+    mag_ref_dip_ = 0.0;
+    heading_sigma_ = 0.0;
+  } else if (all_finite(mag)) {
     field_earth_ = q0 * mag;
+    heading_ref_set_ = true;
     heading_ref_ = heading_of(field_earth_);
     mag_ref_norm_ = mag.norm();
     mag_ref_dip_ = std::asin(std::clamp(field_earth_.y() / mag_ref_norm_, -1.0, 1.0));
@@ -255,19 +273,20 @@ void Vqf::restart(const Vec3& acc, const Vec3& mag, const Quat& q0) {
   } else {
     field_earth_ = Vec3(kMissing, kMissing, kMissing);
     heading_ref_ = 0.0;
+    heading_ref_set_ = false;
     mag_ref_norm_ = 0.0;
     mag_ref_dip_ = 0.0;
     heading_sigma_ = 0.0;
   }
   mag_norm_lp_ = mag_ref_norm_;
   mag_dip_lp_ = mag_ref_dip_;
-  mag_lp_started_ = mag_ref_norm_ > 0.0;
+  mag_lp_started_ = mag_ref_norm_ > 0.0 || published;
   mag_cand_norm_ = -1.0;
   mag_cand_dip_ = 0.0;
   mag_cand_t_ = 0.0;
   mag_undisturbed_t_ = 0.0;
   mag_reject_t_ = 0.0;
-  mag_disturbed_ = false;
+  mag_disturbed_ = published;  // the published start: disturbed until a reference is learned
   w_count_ = 0;
   omega_dot_.setZero();
   last_w_.setZero();
@@ -394,10 +413,13 @@ void Vqf::update_mag(const Vec3& mag, double gyr_norm, double dt, FilterDiagnost
         mag_ref_dip_ = mag_cand_dip_;
         mag_disturbed_ = false;
         mag_undisturbed_t_ = mag_min_undisturbed_time_;
-        if (first) {  // no field at start-up: the heading reference is the current heading
-          heading_ref_ = wrap_pi(heading_of(m) + delta_);
+        if (first) {
+          if (!heading_ref_set_) {  // no field at a still start: the current heading
+            heading_ref_ = wrap_pi(heading_of(m) + delta_);
+            heading_ref_set_ = true;
+            heading_sigma_ = heading_sigma_mag_;
+          }
           field_earth_ = rotation_about_y(delta_) * m;
-          heading_sigma_ = heading_sigma_mag_;
         }
       }
     } else {
@@ -406,7 +428,7 @@ void Vqf::update_mag(const Vec3& mag, double gyr_norm, double dt, FilterDiagnost
       mag_cand_dip_ = mag_dip_lp_;
     }
   }
-  if (!all_finite(field_earth_)) return;  // no heading reference yet
+  if (!heading_ref_set_) return;  // no heading reference yet
   double k = k_mag_;
   if (mag_rejection_) {
     if (mag_disturbed_) {
@@ -419,6 +441,12 @@ void Vqf::update_mag(const Vec3& mag, double gyr_norm, double dt, FilterDiagnost
     } else {
       mag_reject_t_ = std::max(mag_reject_t_ - mag_rejection_factor_ * dt, 0.0);
     }
+  }
+  if (k_mag_init_ != 0.0) {  // published start: a gain of at least 1/N at the N-th sample
+    if (mag_disturbed_) diag.flags |= FilterFlag::kMagDisturbed;
+    k = std::max(k, k_mag_init_);
+    k_mag_init_ = k_mag_init_ / (k_mag_init_ + 1.0);
+    if (k_mag_init_ * tau_mag_ < dt) k_mag_init_ = 0.0;
   }
   if (k == 0.0) {
     diag.flags |= FilterFlag::kMagDisturbed;
@@ -454,7 +482,16 @@ const SegmentEstimate& Vqf::step(const FilterInput& in) {
   if (mag_wanted && !mag_ok) diag.flags |= FilterFlag::kMagMissing;
 
   const double dt = in.dt;
-  if (acc_coef_.dt == 0.0) {  // first step after (re)start: design and settle at the start values
+  if (acc_coef_.dt == 0.0 && mean_start_) {  // first step after a published start: mean start
+    update_coefficients(dt);
+    acc_lp_state_.start_mean();
+    R_lp_state_.start_mean();
+    bias_lp_state_.start_mean();
+    rest_gyr_state_.start_mean();
+    rest_acc_state_.start_mean();
+    mag_lp_state_.start_mean();
+    mean_start_ = false;
+  } else if (acc_coef_.dt == 0.0) {  // first step after a still start: settle at the start values
     update_coefficients(dt);
     acc_lp_state_.settle(acc_coef_, acc_lp_);
     R_lp_state_.settle(acc_coef_, flatten(R_lp_));
@@ -510,7 +547,7 @@ const SegmentEstimate& Vqf::step(const FilterInput& in) {
     const Vec3 a0 = acc_ok ? in.acc : Vec3(0.0, kGravity, 0.0);
     const bool m0 = mag_ok && in.mag.normalized().cross(a0.normalized()).norm() > 1e-3;
     restart(a0, m0 ? in.mag : Vec3(kMissing, kMissing, kMissing),
-            m0 ? startup_orientation(a0, in.mag) : startup_orientation_gravity_only(a0));
+            m0 ? startup_orientation(a0, in.mag) : startup_orientation_gravity_only(a0), false);
     diag.flags |= FilterFlag::kReinitialised;
   }
   if (rest_) diag.flags |= FilterFlag::kAtRest;

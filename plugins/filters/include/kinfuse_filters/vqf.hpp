@@ -25,8 +25,16 @@
 //    rotation (horizontal components; the vertical one only forgets slowly toward zero);
 //  - rest: |w - LP(w)| < rest_th_gyr, |a - LP(a)| < rest_th_acc and |LP(w)| < bias_clip for
 //    rest_min_t (low-pass time constant rest_filter_tau).
-// Start-up: E_q(0) from the still period (eq 13, or still.q0), the filters' states at their
-// steady state for the still means, the bias at the still-period mean (use_startup_bias).
+// Start-up (`startup`): "published" (default) as the published VQF starts: no orientation and
+// no magnetic reference at the start (q_acc = q_gyr = identity, delta = 0); every low-pass
+// (accelerometer in I, rotation and bias for the motion bias, rest detection, norm/dip) outputs
+// the mean of its samples until they span its time constant and is then settled at that mean;
+// the heading gain is at least 1/N at the N-th magnetometer sample while 1/N > dt/tau_mag (the
+// first sample sets the heading, E's X along the field's horizontal part as in eq 13); the
+// reference norm and dip are learned as a new field (mag_new_first_time). "still": E_q(0) from
+// the still period (eq 13), the filters settled at the still means, the still field as the first
+// magnetic reference. With still.q0 given the "still" start is used (the orientation is known).
+// Both start the bias at the still-period mean when use_startup_bias is on.
 // Chain use (`compensate_a1`, on by default): when the input has a known entry-point acceleration
 // (a1_known), the modelled part of eq 2, q* E_a1 q + w x (w x r1) + w_dot x r1 (segment frame,
 // w_dot from the differentiated gyroscope), is subtracted from the accelerometer before it is
@@ -65,13 +73,29 @@ template <class T>
 struct Butter2State {
   T s1 = T::Zero();
   T s2 = T::Zero();
+  int n = -1;         ///< samples averaged in the mean start phase; -1: filtering
+  T sum = T::Zero();  ///< their sum
   /// Sets the state so that the output stays at x0 for a constant input x0.
   void settle(const Butter2& c, const T& x0) {
     s2 = (c.b2 - c.a2) * x0;
     s1 = (c.b1 - c.a1) * x0 + s2;
+    n = -1;
+  }
+  /// Starts the published start phase: the output is the mean of the samples so far until
+  /// they span the time constant (n dt >= tau), then the filter is settled at that mean.
+  void start_mean() {
+    n = 0;
+    sum.setZero();
   }
   /// Filters one sample.
   T step(const Butter2& c, const T& x) {
+    if (n >= 0) {
+      ++n;
+      sum += x;
+      const T y = sum / static_cast<double>(n);
+      if (n * c.dt >= c.tau) settle(c, y);
+      return y;
+    }
     const T y = c.b0 * x + s1;
     s1 = c.b1 * x - c.a1 * y + s2;
     s2 = c.b2 * x - c.a2 * y;
@@ -118,7 +142,7 @@ class Vqf final : public Filter {
   using Vec2 = Eigen::Matrix<double, 2, 1>;
 
   void update_coefficients(double dt);
-  void restart(const Vec3& acc, const Vec3& mag, const Quat& q0);
+  void restart(const Vec3& acc, const Vec3& mag, const Quat& q0, bool published);
   void update_rest(const Vec3& gyr, const Vec3* acc, double dt);
   void update_acc(const Vec3& acc, double dt, FilterDiagnostics& diag);
   void update_bias(const Vec3& acc_earth, double dt);
@@ -127,6 +151,7 @@ class Vqf final : public Filter {
   // Parameters (SI units inside).
   double tau_acc_, tau_mag_;
   bool motion_bias_, rest_bias_, mag_rejection_, use_mag_, use_startup_bias_, compensate_a1_;
+  bool published_start_;
   double bias_sigma_init_, bias_forgetting_time_, bias_clip_, bias_sigma_motion_;
   double bias_vertical_forgetting_, bias_sigma_rest_;
   double rest_min_t_, rest_filter_tau_, rest_th_gyr_, rest_th_acc_;
@@ -142,6 +167,7 @@ class Vqf final : public Filter {
 
   // State.
   bool initialised_ = false;
+  bool mean_start_ = false;        // the published start phase of the low-passes is pending
   Quat q_gyr_ = Quat::Identity();  // S -> I
   Quat q_acc_ = Quat::Identity();  // I -> E before the heading offset
   double delta_ = 0.0;             // heading offset about Y, rad
@@ -162,6 +188,8 @@ class Vqf final : public Filter {
   // Magnetometer.
   Vec3 field_earth_{kMissing, kMissing, kMissing};
   double heading_ref_ = 0.0;                     // heading of E_B's horizontal part, rad
+  bool heading_ref_set_ = false;                 // heading_ref_ is defined
+  double k_mag_init_ = 0.0;                      // published start: the 1/N heading gain
   vqf_detail::Butter2State<Vec2> mag_lp_state_;  // norm and dip, low-passed over mag_current_tau
   double mag_norm_lp_ = 0.0, mag_dip_lp_ = 0.0;
   double mag_ref_norm_ = 0.0, mag_ref_dip_ = 0.0;
