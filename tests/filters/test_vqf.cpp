@@ -84,6 +84,8 @@ TEST(Vqf, PublishedStartSetsOrientationFromFirstSampleAveragesHeadingAndLearnsRe
   // inclination (mean start of the low-pass) and the heading (gain 1, eq 13's convention).
   Vqf f = make_vqf({{"startup", std::string("published")}});
   f.initialise(still_at(kTilted));
+  EXPECT_LT(angle_between(f.estimate().q, kTilted) / kDeg, 1e-6);  // reported as eq 13 gives it
+  EXPECT_NEAR((f.earth_field() - kField).norm(), 0.0, 1e-9);       // and eq 12
   const SegmentEstimate& e1 = f.step(sample(kTilted, Vec3::Zero()));
   EXPECT_LT(angle_between(e1.q, kTilted) / kDeg, 1e-6);
   EXPECT_TRUE(e1.diagnostics.flags.has(FilterFlag::kMagDisturbed));  // no reference yet

@@ -164,7 +164,10 @@ INSTANTIATE_TEST_SUITE_P(
                       Trial{"02_undisturbed_slow_rotation_B.csv", "still", 0.96},
                       Trial{"07_undisturbed_fast_rotation_B.csv", "still", 0.92},
                       Trial{"16_undisturbed_fast_translation_B.csv", "still", 0.68},
-                      Trial{"30_disturbed_stationary_magnet_C.csv", "still", 1.56}));
+                      Trial{"30_disturbed_stationary_magnet_C.csv", "still", 1.56}),
+    [](const ::testing::TestParamInfo<Trial>& info) {
+      return std::string(info.param.startup) + "_trial" + std::string(info.param.file).substr(0, 2);
+    });
 
 }  // namespace
 }  // namespace kinfuse::filters

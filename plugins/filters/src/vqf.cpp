@@ -257,7 +257,8 @@ void Vqf::restart(const Vec3& acc, const Vec3& mag, const Quat& q0, bool publish
   mean_start_ = published;
   k_mag_init_ = published ? 1.0 : 0.0;
   if (published) {
-    field_earth_ = Vec3(kMissing, kMissing, kMissing);
+    // Reported (earth_field()) as eq 12 gives it; not a reference for the disturbance test.
+    field_earth_ = all_finite(mag) ? Vec3(q0 * mag) : Vec3(kMissing, kMissing, kMissing);
     heading_ref_ = 0.0;  // eq 13's convention: E's X along the field's horizontal part
     heading_ref_set_ = true;
     mag_ref_norm_ = 0.0;
