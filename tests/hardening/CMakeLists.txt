@@ -14,5 +14,7 @@ target_compile_definitions(test_hardening PRIVATE
 add_dependencies(test_hardening kinfuse kinfuse_segments kinfuse_filters kinfuse_switching
   kinfuse_csv_driver kinfuse_simulate)
 kinfuse_warnings(test_hardening)
+# g++ 12 reports a false -Wrestrict in "literal" + std::string at -O3 (GCC bug 105329).
+target_compile_options(test_hardening PRIVATE -Wno-restrict)
 gtest_discover_tests(test_hardening DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 

@@ -133,7 +133,7 @@ class HugeSample : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = fs::temp_directory_path() /
-           ("kinfuse_huge_" + std::to_string(::getpid()) + "_" +
+           (std::string("kinfuse_huge_") + std::to_string(::getpid()) + "_" +
             ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
     fs::create_directories(dir_);

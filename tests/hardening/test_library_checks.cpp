@@ -19,7 +19,7 @@ class LibraryChecks : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = fs::temp_directory_path() /
-           ("kinfuse_libcheck_" + std::to_string(::getpid()) + "_" +
+           (std::string("kinfuse_libcheck_") + std::to_string(::getpid()) + "_" +
             ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
     fs::create_directories(dir_);
@@ -29,7 +29,7 @@ class LibraryChecks : public ::testing::Test {
   void TearDown() override { fs::remove_all(dir_); }
   /// A copy of a real plugin library cut to `bytes`.
   fs::path truncated(std::uintmax_t bytes) {
-    const fs::path p = dir_ / ("libcut_" + std::to_string(bytes) + ".so");
+    const fs::path p = dir_ / (std::string("libcut_") + std::to_string(bytes) + ".so");
     fs::copy_file(source_, p, fs::copy_options::overwrite_existing);
     fs::resize_file(p, bytes);
     return p;
@@ -51,7 +51,9 @@ TEST_F(LibraryChecks, TruncatedLibraryIsALibraryLoadErrorNamingTheFileAtEveryCut
       const std::string what = e.what();
       EXPECT_NE(what.find(lib.filename().string()), std::string::npos) << what;
       EXPECT_EQ(what.find("Bad file descriptor"), std::string::npos) << what;
-      if (cut >= 64) EXPECT_NE(what.find("truncated?"), std::string::npos) << what;
+      if (cut >= 64) {
+        EXPECT_NE(what.find("truncated?"), std::string::npos) << what;
+      }
     }
   }
 }

@@ -27,7 +27,7 @@ class Cli : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = fs::temp_directory_path() /
-           ("kinfuse_cli_" + std::to_string(::getpid()) + "_" +
+           (std::string("kinfuse_cli_") + std::to_string(::getpid()) + "_" +
             ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
     fs::create_directories(dir_ / "out");
@@ -46,7 +46,7 @@ class Cli : public ::testing::Test {
 TEST_F(Cli, FatalSignalsRemoveEveryTemporaryAndExit128PlusN) {
   for (int sig : {SIGINT, SIGTERM, SIGHUP}) {
     SCOPED_TRACE(sig);
-    const fs::path out = dir_ / ("sim" + std::to_string(sig));
+    const fs::path out = dir_ / (std::string("sim") + std::to_string(sig));
     fs::create_directories(out);
     const pid_t pid = ::fork();
     ASSERT_GE(pid, 0);

@@ -22,8 +22,8 @@ namespace fs = std::filesystem;
 std::string billion_laughs(const std::string& top_key) {
   std::string y = "a0: &a0 [x, x, x, x, x, x, x, x, x, x]\n";
   for (int i = 1; i <= 9; ++i) {
-    const std::string p = "*a" + std::to_string(i - 1);
-    y += "a" + std::to_string(i) + ": &a" + std::to_string(i) + " [" + p;
+    const std::string p = std::string("*a") + std::to_string(i - 1);
+    y += std::string("a") + std::to_string(i) + std::string(": &a") + std::to_string(i) + " [" + p;
     for (int k = 1; k < 10; ++k) y += ", " + p;
     y += "]\n";
   }
@@ -61,8 +61,9 @@ TEST(YamlGuard, DeepNestingIsRefusedWithTheDepthLimit) {
   const std::string what = expect_data_error([&] { parse_config_text(text, "deep.yaml"); });
   EXPECT_NE(what.find("deeper than 64 levels"), std::string::npos) << what;
   // Depth reached through aliases counts too: 40 levels aliased under 40 more.
-  std::string alias = "a: &d " + std::string(40, '[') + std::string(40, ']') +
-                      "\nb: " + std::string(40, '[') + "*d" + std::string(40, ']') + "\n";
+  std::string alias = std::string("a: &d ") + std::string(40, '[') + std::string(40, ']') +
+                      "\nb: " + std::string(40, '[') + std::string("*d") + std::string(40, ']') +
+                      "\n";
   EXPECT_NE(expect_data_error([&] { parse_config_text(alias, "deep2.yaml"); }).find("deeper"),
             std::string::npos);
 }
@@ -78,14 +79,12 @@ TEST(YamlGuard, OrdinaryAliasesAndMergeKeysStillLoadExpanded) {
 }
 
 TEST(YamlGuard, ExactlyTheNodeLimitLoadsAndOneMoreIsRefused) {
-  // A list of n scalars is n + 2 nodes (the map, the key, the list... counted as the map, key,
-  // list and items): find the edge by construction and check both sides.
+  // `k: [1, 1, ...]` is the map, its key, the list and the items: 3 + n nodes.
   auto list_of = [](int n) {
     std::string t = "k: [";
     for (int i = 0; i < n; ++i) t += i ? ",1" : "1";
     return t + "]\n";
   };
-  // map + key + list = 3 nodes; 100000 - 3 items is exactly the limit.
   EXPECT_NO_THROW(parse_config_text(list_of(100000 - 3), "edge.yaml"));
   EXPECT_THROW(parse_config_text(list_of(100000 - 2), "edge.yaml"), DataError);
 }
@@ -93,9 +92,10 @@ TEST(YamlGuard, ExactlyTheNodeLimitLoadsAndOneMoreIsRefused) {
 TEST(YamlGuard, SetValueWithNestedAliasesIsRefusedNamingTheOverride) {
   std::string value = "{a: &a [x,x,x,x,x,x,x,x,x,x]";
   for (int i = 1; i <= 9; ++i) {
-    const std::string p = "*a" + std::string(i > 1 ? std::to_string(i - 1) : "");
-    value += ", a" + std::to_string(i) + ": &a" + std::to_string(i) + " [" + p + "," + p + "," + p +
-             "," + p + "," + p + "," + p + "," + p + "," + p + "," + p + "," + p + "]";
+    const std::string p = std::string("*a") + std::string(i > 1 ? std::to_string(i - 1) : "");
+    value += std::string(", a") + std::to_string(i) + std::string(": &a") + std::to_string(i) +
+             " [" + p + "," + p + "," + p + "," + p + "," + p + "," + p + "," + p + "," + p + "," +
+             p + "," + p + "]";
   }
   value += "}";
   const std::string what = expect_data_error([&] { parse_override("seg.filter_params=" + value); });
@@ -106,7 +106,8 @@ TEST(YamlGuard, SetValueWithNestedAliasesIsRefusedNamingTheOverride) {
 class YamlGuardFiles : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("kinfuse_yaml_guard_" + std::to_string(::getpid()));
+    dir_ = fs::temp_directory_path() /
+           (std::string("kinfuse_yaml_guard_") + std::to_string(::getpid()));
     fs::create_directories(dir_);
   }
   void TearDown() override { fs::remove_all(dir_); }
@@ -134,8 +135,8 @@ TEST_F(YamlGuardFiles, ManifestWithAMillionExpandedLeavesIsRefused) {
   // Six levels of ten: 10^6 expanded leaves (the campaign's manifest that was accepted).
   std::string y = "l0: &l0 [p, p, p, p, p, p, p, p, p, p]\n";
   for (int i = 1; i <= 5; ++i) {
-    const std::string p = "*l" + std::to_string(i - 1);
-    y += "l" + std::to_string(i) + ": &l" + std::to_string(i) + " [" + p;
+    const std::string p = std::string("*l") + std::to_string(i - 1);
+    y += std::string("l") + std::to_string(i) + std::string(": &l") + std::to_string(i) + " [" + p;
     for (int k = 1; k < 10; ++k) y += ", " + p;
     y += "]\n";
   }

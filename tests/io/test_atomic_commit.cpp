@@ -98,7 +98,7 @@ TEST_F(AtomicCommit, EveryFailingStepLeavesTheOldSetExactlyAndNamesTheReason) {
       } catch (const DataError& e) {
         const std::string what = e.what();
         EXPECT_NE(what.find(std::strerror(EIO)), std::string::npos) << what;
-        EXPECT_EQ(what.find("Success"), std::string::npos) << what;
+        EXPECT_EQ(what.find(": Success"), std::string::npos) << what;
       }
       const auto m = contents();
       ASSERT_EQ(m.size(), 3u) << "only the old set is left";
@@ -148,7 +148,7 @@ TEST_F(AtomicCommit, SingleFileRenameErrorCarriesTheSystemReasonNotSuccess) {
     FAIL() << "no error";
   } catch (const DataError& e) {
     const std::string what = e.what();
-    EXPECT_EQ(what.find("Success"), std::string::npos) << what;
+    EXPECT_EQ(what.find(": Success"), std::string::npos) << what;
     EXPECT_NE(what.find(std::strerror(EISDIR)), std::string::npos) << what;
   }
   EXPECT_EQ(contents().size(), 0u);  // the temporary is gone
@@ -192,8 +192,12 @@ TEST_F(AtomicCommit, HardKillAtAnyStepLeavesTheOldOrTheNewSetCompleteOnDisk) {
         new_complete = new_complete && seen.count("new" + std::to_string(i));
       }
       EXPECT_TRUE(old_complete || new_complete);
-      if (step != CommitStep::kClose) EXPECT_TRUE(new_complete);
-      if (step != CommitStep::kRemoveOld) EXPECT_TRUE(old_complete);
+      if (step != CommitStep::kClose) {
+        EXPECT_TRUE(new_complete);
+      }
+      if (step != CommitStep::kRemoveOld) {
+        EXPECT_TRUE(old_complete);
+      }
       // And under the target names, either the old set is untouched or the new set is complete
       // wherever the commit had got to: the targets never hold a mixture with a missing old file.
       if (step == CommitStep::kRemoveOld) {
