@@ -4,7 +4,8 @@
 set -euo pipefail
 packages=(build-essential cmake ninja-build ccache pkg-config
           libeigen3-dev libboost-dev libboost-program-options-dev libboost-filesystem-dev
-          libyaml-cpp-dev libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox chromium)
+          libyaml-cpp-dev libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox chromium
+          clang-14 libfuzzer-14-dev)  # clang and libFuzzer: tools/fuzz.sh
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

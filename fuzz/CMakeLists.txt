@@ -1,0 +1,81 @@
+# libFuzzer targets (issue #13): the recording CSV reader, the topology / description / manifest
+# readers and `--set` parsing. A project of its own, built by tools/fuzz.sh with clang and
+# -fsanitize=fuzzer,address,undefined in its own build folder (build/fuzz); it compiles only the
+# parser sources it needs, not the whole project, so it builds in seconds and caches well.
+cmake_minimum_required(VERSION 3.25)
+project(kinfuse_fuzz LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+# Assertions stay on (no NDEBUG: Eigen's and ours are part of what fuzzing checks); -O1 is
+# libFuzzer's usual trade between speed and precise reports.
+set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O1 -g")
+find_program(KINFUSE_CCACHE ccache)
+if(KINFUSE_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${KINFUSE_CCACHE})
+endif()
+
+get_filename_component(src ${CMAKE_CURRENT_SOURCE_DIR}/.. ABSOLUTE)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Boost 1.74 REQUIRED COMPONENTS filesystem)
+find_package(yaml-cpp REQUIRED)
+
+file(STRINGS ${src}/CMakeLists.txt project_line REGEX "^project\\(kinfuse VERSION")
+string(REGEX MATCH "VERSION ([0-9]+)\\.([0-9]+)\\.([0-9]+)" _ "${project_line}")
+set(kinfuse_VERSION_MAJOR ${CMAKE_MATCH_1})
+set(kinfuse_VERSION_MINOR ${CMAKE_MATCH_2})
+set(kinfuse_VERSION_PATCH ${CMAKE_MATCH_3})
+set(kinfuse_VERSION ${CMAKE_MATCH_1}.${CMAKE_MATCH_2}.${CMAKE_MATCH_3})
+configure_file(${src}/sdk/include/kinfuse/version.hpp.in
+               ${CMAKE_CURRENT_BINARY_DIR}/include/kinfuse/version.hpp @ONLY)
+
+# clang 14 with libstdc++ 12 in C++20 rejects the SDK's RawValue as written (its implicit
+# members need pair<string, RawValue> complete inside RawValue; g++ accepts it). Until the SDK
+# declares those members out of line itself, this build compiles against a copy of params.hpp
+# that does, defined in fuzz/raw_value_members.cpp. The copy is remade whenever the header changes.
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${src}/sdk/include/kinfuse/params.hpp)
+file(READ ${src}/sdk/include/kinfuse/params.hpp params_text)
+set(raw_value_members_src)
+string(FIND "${params_text}" "RawValue(RawValue&&) noexcept;" sdk_has_members)
+if(sdk_has_members EQUAL -1)
+  set(marker "  static RawValue make_scalar(")
+  string(FIND "${params_text}" "${marker}" at)
+  if(at EQUAL -1)
+    message(FATAL_ERROR "fuzz: cannot find '${marker}' in sdk/include/kinfuse/params.hpp")
+  endif()
+  string(REPLACE "${marker}" "  RawValue();\n  ~RawValue();\n  RawValue(const RawValue&);\n  RawValue(RawValue&&) noexcept;\n  RawValue& operator=(const RawValue&);\n  RawValue& operator=(RawValue&&) noexcept;\n${marker}"
+         params_text "${params_text}")
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/sdk_shim/kinfuse/params.hpp "${params_text}")
+  set(raw_value_members_src ${CMAKE_CURRENT_SOURCE_DIR}/raw_value_members.cpp)
+endif()
+
+set(fuzz_flags -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+               -fno-omit-frame-pointer -g)
+
+# The parser code under test, compiled once with coverage and sanitizers.
+add_library(kinfuse_fuzz_parsers STATIC
+  ${src}/sdk/src/errors.cpp ${src}/sdk/src/interfaces.cpp ${src}/sdk/src/params.cpp
+  ${src}/core/src/config/config.cpp ${src}/core/src/config/yaml_guard.cpp
+  ${src}/core/src/chain/topology.cpp
+  ${src}/core/src/loader/manifest.cpp ${src}/core/src/loader/library.cpp
+  ${src}/plugins/drivers/csv/src/csv_columns.cpp ${src}/plugins/drivers/csv/src/line_reader.cpp
+  ${src}/plugins/drivers/csv/src/csv_driver.cpp ${raw_value_members_src})
+target_include_directories(kinfuse_fuzz_parsers PUBLIC
+  ${CMAKE_CURRENT_BINARY_DIR}/sdk_shim ${src}/sdk/include ${CMAKE_CURRENT_BINARY_DIR}/include ${src}/core/include
+  ${src}/plugins/drivers/csv/include)
+target_compile_definitions(kinfuse_fuzz_parsers PUBLIC
+  KINFUSE_FUZZ_SOURCE_DIR="${src}" KINFUSE_PLUGIN_SUBDIR="lib/kinfuse/plugins"
+  KINFUSE_INSTALL_BINDIR="bin")
+target_compile_options(kinfuse_fuzz_parsers PUBLIC ${fuzz_flags})
+target_link_libraries(kinfuse_fuzz_parsers PUBLIC Eigen3::Eigen Boost::boost Boost::filesystem
+  yaml-cpp ${CMAKE_DL_LIBS})
+
+foreach(t csv topology description manifest set)
+  add_executable(fuzz_${t} fuzz_${t}.cpp)
+  target_link_libraries(fuzz_${t} PRIVATE kinfuse_fuzz_parsers)
+  target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer,address,undefined)
+endforeach()
