@@ -24,7 +24,9 @@ void print_help(std::ostream& os, const po::options_description& opts) {
         "Generates a synthetic walk (7 IMUs on feet, shanks, thighs and lower back, two\n"
         "insoles, exact reference orientations and joint angles) with the simulated_walk\n"
         "plugin and writes DIR/<trial>.csv (wide-CSV recording) and\n"
-        "DIR/<trial>_description.yaml (recording description), ready for `kinfuse run`.\n\n"
+        "DIR/<trial>_description.yaml (recording description), ready for `kinfuse run`.\n"
+        "The description holds the NOMINAL mounting (identity q_si, anthropometric lever\n"
+        "arms) unless --exact-description; calibrate with `kinfuse calibrate` (docs/calibration.md).\n\n"
         "Examples (the paper's three conditions):\n"
         "  kinfuse simulate --condition treadmill --speed-kmh 4 --minutes 15 --seed 1 --out sim\n"
         "  kinfuse simulate --condition treadmill --speed-kmh 6 --minutes 15 --seed 1 --out sim\n"
@@ -46,8 +48,9 @@ std::string short_number(double v) {
 int cmd_simulate(int argc, char** argv) {
   std::string condition = "treadmill", out, trial, field = "homogeneous";
   double speed = 0.0, minutes = 15.0, height = 1.78, mass = 74.0, rate = 100.0;
+  double mount_error = -1.0, lever_error_cm = 0.0, soft_tissue = 0.0;
   long long seed = 1;
-  bool no_noise = false, noise = false, quiet = false;
+  bool no_noise = false, noise = false, quiet = false, exact_description = false;
   std::vector<std::string> sets, plugin_paths;
   po::options_description opts("options");
   opts.add_options()("help,h", "show this help")(
@@ -63,6 +66,17 @@ int cmd_simulate(int argc, char** argv) {
       "height", po::value(&height)->value_name("M"), "body height, m (default 1.78)")(
       "mass", po::value(&mass)->value_name("KG"), "body mass, kg (default 74)")(
       "rate", po::value(&rate)->value_name("HZ"), "sample rate, Hz (default 100)")(
+      "mount-error-deg", po::value(&mount_error)->value_name("DEG"),
+      "each IMU rotated from its segment by exactly DEG about a seeded random axis (default: "
+      "a seeded rotation of about 8 deg, mount_tilt_deg)")(
+      "lever-arm-error-cm", po::value(&lever_error_cm)->value_name("CM"),
+      "each IMU CM away from its nominal place, seeded direction (default 0)")(
+      "soft-tissue", po::value(&soft_tissue)->value_name("SCALE")->implicit_value(1.0),
+      "soft-tissue artefacts: IMU motion relative to the bone, 1 = the literature sizes "
+      "(docs/simulator.md; default 0 = off)")(
+      "exact-description", po::bool_switch(&exact_description),
+      "write the TRUE q_si and lever arms into the description (default: the nominal ones, "
+      "identity q_si and anthropometric lever arms, as a user would)")(
       "set", po::value(&sets)->value_name("KEY=VALUE")->composing(),
       "any other simulated_walk parameter")(
       "trial", po::value(&trial)->value_name("NAME"),
@@ -107,6 +121,13 @@ int cmd_simulate(int argc, char** argv) {
   add("height_m", short_number(height), "--height");
   add("mass_kg", short_number(mass), "--mass");
   add("rate_hz", short_number(rate), "--rate");
+  if (mount_error >= 0.0) {
+    add("mount_error_deg", short_number(mount_error), "--mount-error-deg");
+    if (mount_error == 0.0) add("mount_tilt_deg", "0", "--mount-error-deg");
+  }
+  add("lever_arm_error_m", short_number(0.01 * lever_error_cm), "--lever-arm-error-cm");
+  add("soft_tissue", short_number(soft_tissue), "--soft-tissue");
+  add("exact_description", exact_description ? "true" : "false", "--exact-description");
   for (const std::string& s : sets) {
     const auto eq = s.find('=');
     if (eq == std::string::npos || eq == 0) {

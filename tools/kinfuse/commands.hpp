@@ -9,6 +9,7 @@ int cmd_plugins(int argc, char** argv);      ///< list and describe discovered p
 int cmd_run(int argc, char** argv);          ///< run a recording through a chain
 int cmd_simulate(int argc, char** argv);     ///< write a synthetic walking recording
 int cmd_compare(int argc, char** argv);      ///< score filter variants against a reference
+int cmd_calibrate(int argc, char** argv);    ///< sensor-to-segment calibration of a recording
 int cmd_conformance(int argc, char** argv);  ///< run the plugin conformance suite
 
 }  // namespace kinfuse::cli

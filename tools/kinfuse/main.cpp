@@ -20,6 +20,7 @@ constexpr Subcommand kSubcommands[] = {
     {"run", kinfuse::cli::cmd_run, "run a recording through a kinematic chain"},
     {"simulate", kinfuse::cli::cmd_simulate, "write a synthetic walk with exact ground truth"},
     {"compare", kinfuse::cli::cmd_compare, "score filter variants on recordings, HTML report"},
+    {"calibrate", kinfuse::cli::cmd_calibrate, "estimate IMU mounting and lever arms (CAL.yaml)"},
     {"conformance", kinfuse::cli::cmd_conformance, "run the conformance suite on a plugin"},
 };
 

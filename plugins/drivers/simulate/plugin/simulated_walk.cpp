@@ -41,6 +41,10 @@ WalkConfig config_from(const Params& p) {
   c.dip_rad = p.get_double("inclination_deg") * kDeg;
   c.north_heading_rad = p.get_double("north_heading_deg") * kDeg;
   c.mount_tilt_rad = p.get_double("mount_tilt_deg") * kDeg;
+  c.mount_error_rad = p.get_double("mount_error_deg") * kDeg;
+  c.lever_arm_error_m = p.get_double("lever_arm_error_m");
+  c.soft_tissue = p.get_double("soft_tissue");
+  c.exact_description = p.get_bool("exact_description");
   c.saturate = p.get_bool("saturate");
   ImuErrorParams& e = c.imu_errors;
   e.gyr_noise = p.get_double("gyr_noise_deg_s") * kDeg;
@@ -100,6 +104,17 @@ class SimulatedWalk final : public SensorDriver {
                              "magnetic north from world X (the walking direction)"));
     s.push_back(param_double("mount_tilt_deg", 8.0, "deg", 0.0, 45.0,
                              "scale of the fixed IMU mounting rotations q_SI"));
+    s.push_back(param_double("mount_error_deg", 0.0, "deg", 0.0, 90.0,
+                             "> 0: each q_SI is a rotation of exactly this angle about a seeded "
+                             "random axis (replaces mount_tilt_deg)"));
+    s.push_back(param_double("lever_arm_error_m", 0.0, "m", 0.0, 0.2,
+                             "each IMU this far from its nominal place, seeded direction"));
+    s.push_back(param_double("soft_tissue", 0.0, "1", 0.0, 5.0,
+                             "soft-tissue artefact scale: 0 off, 1 the literature sizes "
+                             "(docs/simulator.md)"));
+    s.push_back(param_bool("exact_description", false,
+                           "true: the description holds the true q_SI and lever arms; false: "
+                           "the nominal ones (identity q_SI, anthropometric lever arms)"));
     s.push_back(param_bool("saturate", true, "clip at +-500 deg/s and +-4 g (the paper's IMUs)"));
     s.push_back(param_double("gyr_noise_deg_s", d.gyr_noise / kDeg, "deg/s", 0.0, 10.0,
                              "gyroscope white noise sd"));

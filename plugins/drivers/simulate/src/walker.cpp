@@ -148,19 +148,31 @@ Walker::Walker(const WalkConfig& config)
     loop_first_step_ = 2 * static_cast<int>(std::ceil(0.5 * f0_ * cfg_.ramp_s + 1.0));
   }
 
-  // Mounting: IMU positions (segment frame, scaled with height) and small fixed rotations.
+  // Mounting. Nominal IMU places (segment frame, scaled with height): those of
+  // configs/lower_body_7.yaml at 1.78 m, i.e. the anthropometric lever arms a user writes
+  // without a calibration. The true place is off by lever_arm_error_m in a seeded direction,
+  // the true q_SI a seeded rotation (mount_tilt_rad scale, or exactly mount_error_rad).
   const double k = body_.height / 1.78;
   const double sole = -body_.ankle_height;
-  mount_[kHat].imu_pos = k * Vec3(-0.10, 0.12, 0.0);  // lower back, over the sacrum
+  mount_[kHat].nominal_imu_pos = k * Vec3(-0.10, 0.08, 0.0);  // lower back, over the sacrum
   for (int side = 0; side < 2; ++side) {
     const double lat = side == kRight ? 1.0 : -1.0;  // Z is to the right on both sides
-    mount_[side == kRight ? kRThigh : kLThigh].imu_pos =
-        Vec3(0.03 * k, -0.5 * body_.thigh, lat * 0.075 * k);
-    mount_[side == kRight ? kRShank : kLShank].imu_pos =
-        Vec3(0.035 * k, -0.35 * body_.shank, lat * 0.035 * k);
-    mount_[side == kRight ? kRFoot : kLFoot].imu_pos = Vec3(0.05 * k, sole + 0.065 * k, 0.0);
+    mount_[side == kRight ? kRThigh : kLThigh].nominal_imu_pos = k * Vec3(0.02, -0.20, lat * 0.07);
+    mount_[side == kRight ? kRShank : kLShank].nominal_imu_pos = k * Vec3(0.02, -0.20, lat * 0.05);
+    mount_[side == kRight ? kRFoot : kLFoot].nominal_imu_pos = Vec3(0.06 * k, sole + 0.05 * k, 0.0);
   }
+  auto random_unit = [&](std::uint64_t stream) {
+    Vec3 u;
+    for (int i = 0; i < 3; ++i) u(i) = hashed_normal(cfg_.seed, stream, i);
+    return u.norm() > 1e-12 ? Vec3(u.normalized()) : Vec3(Vec3::UnitX());
+  };
   for (int s = 0; s < kSegmentCount; ++s) {
+    mount_[s].imu_pos = mount_[s].nominal_imu_pos;
+    if (cfg_.lever_arm_error_m > 0.0) mount_[s].imu_pos += cfg_.lever_arm_error_m * random_unit(20 + s);
+    if (cfg_.mount_error_rad > 0.0) {
+      mount_[s].q_si = Quat(Eigen::AngleAxisd(cfg_.mount_error_rad, random_unit(30 + s)));
+      continue;
+    }
     Vec3 rv;
     for (int i = 0; i < 3; ++i)
       rv(i) = cfg_.mount_tilt_rad * hashed_normal(cfg_.seed, 10 + s, i) / std::sqrt(3.0);
@@ -172,6 +184,7 @@ Walker::Walker(const WalkConfig& config)
     Mounting& m = mount_[seg];
     m.joints[m.point_count] = joint;
     m.points[m.point_count] = centre - m.imu_pos;
+    m.nominal_points[m.point_count] = centre - m.nominal_imu_pos;
     ++m.point_count;
   };
   const Vec3 hip_r(0, 0, 0.5 * body_.hip_width), hip_l(0, 0, -0.5 * body_.hip_width);
@@ -187,6 +200,7 @@ Walker::Walker(const WalkConfig& config)
   add_point(kLShank, kLKnee, Vec3::Zero());
   add_point(kLShank, kLAnkle, Vec3(0, -body_.shank, 0));
   add_point(kLFoot, kLAnkle, Vec3::Zero());
+  if (cfg_.soft_tissue < 0.0) throw ParameterError("soft_tissue", "soft_tissue must be >= 0");
 
   if (cfg_.field == FieldKind::kGaitLab) {
     // Steel below the floor: dipoles 0.2-0.35 m deep whose field bends the direction near the
@@ -520,6 +534,91 @@ void Walker::calibrate_amplitude() {
   yaw_offset_ = std::atan2(d.z(), d.x());
 }
 
+SoftTissue soft_tissue_sizes(int segment) {
+  const double deg = kPi / 180.0;
+  SoftTissue t;
+  switch (segment) {
+    case kRThigh:
+    case kLThigh:  // the largest artefact: quadriceps / hamstring mass (docs/simulator.md)
+      t = {0.012, 3.0 * deg, 0.002, 0.5 * deg, 12.0, 0.04};
+      break;
+    case kRShank:
+    case kLShank:  // triceps surae; less on the tibial crest
+      t = {0.006, 2.0 * deg, 0.0015, 0.4 * deg, 16.0, 0.04};
+      break;
+    case kRFoot:
+    case kLFoot:  // instep, little tissue
+      t = {0.0015, 0.5 * deg, 0.0005, 0.2 * deg, 25.0, 0.03};
+      break;
+    default:  // sacrum
+      t = {0.004, 1.0 * deg, 0.001, 0.2 * deg, 10.0, 0.05};
+      break;
+  }
+  return t;
+}
+
+namespace {
+PhaseValue times(const PhaseValue& a, const PhaseValue& b) {
+  return {a.v * b.v, a.d1 * b.v + a.v * b.d1, a.d2 * b.v + 2.0 * a.d1 * b.d1 + a.v * b.d2};
+}
+// Damped wobble after a heel strike at phase `hs`: S(u / u0) exp(-u / tau) sin(2 pi n u), u the
+// cycles since the strike (C2 at u = 0 through the smooth onset S over u0).
+PhaseValue wobble(double phase, double hs, double tau, double n, double u0) {
+  const double u = frac(phase - hs);
+  const PhaseValue on = step_at(u, 0.0, u0);
+  const double e = std::exp(-u / tau);
+  const PhaseValue ex{e, -e / tau, e / (tau * tau)};
+  const double w = 2.0 * kPi * n;
+  const PhaseValue sn{std::sin(w * u), w * std::cos(w * u), -w * w * std::sin(w * u)};
+  return times(on, times(ex, sn));
+}
+}  // namespace
+
+// The IMU's pose relative to the bone (soft-tissue artefact): a translation `shift` and a
+// rotation `rot`, segment frame, as time jets. Zero while standing (scaled by the activation).
+void Walker::soft_tissue(int segment, const Kin& k, JVec3& shift, JMat3& rot) const {
+  shift = JVec3{};
+  rot = JMat3::identity();
+  if (!(cfg_.soft_tissue > 0.0)) return;
+  const SoftTissue sz = soft_tissue_sizes(segment);
+  const double c = cfg_.soft_tissue;
+  // Gait-phase component (muscle activity over the cycle): two harmonics per axis with seeded
+  // coefficients, normalised so each axis peaks near the given size.
+  const int side = (segment == kLThigh || segment == kLShank || segment == kLFoot) ? 1 : 0;
+  const double off = segment == kHat ? 0.0 : 0.5 * side;
+  std::array<Jet, 6> comp{};
+  for (int a = 0; a < 6; ++a) {
+    PhaseValue v;
+    double norm = 0.0;
+    for (int h = 1; h <= 2; ++h) {
+      const double ca = hashed_normal(cfg_.seed, 70 + segment, 8 * a + 2 * h);
+      const double sa = hashed_normal(cfg_.seed, 70 + segment, 8 * a + 2 * h + 1);
+      const double w = 2.0 * kPi * h;
+      const double x = w * (k.phase.v + off);
+      v = v + PhaseValue{ca * std::cos(x) + sa * std::sin(x), w * (-ca * std::sin(x) + sa * std::cos(x)),
+                         -w * w * (ca * std::cos(x) + sa * std::sin(x))};
+      norm += ca * ca + sa * sa;
+    }
+    const double size = a < 3 ? sz.translation : sz.rotation;
+    const double scale = norm > 0.0 ? c * size / std::sqrt(norm) : 0.0;
+    comp[a] = scale * v.along(k.phase);
+  }
+  // Wobble after heel strike (own foot for leg segments; both for the sacrum), along a seeded
+  // direction per segment.
+  const double f = f0_;
+  const double tau = sz.wobble_decay_s * f, n = sz.wobble_hz / f, u0 = 0.012 * f;
+  PhaseValue wb = wobble(k.phase.v, off, tau, n, u0);
+  if (segment == kHat) wb = wb + wobble(k.phase.v, 0.5, tau, n, u0);
+  const Jet wj = wb.along(k.phase);
+  for (int a = 0; a < 6; ++a) {
+    const double dir = hashed_normal(cfg_.seed, 90 + segment, a) / std::sqrt(3.0);
+    const double size = a < 3 ? sz.wobble_translation : sz.wobble_rotation;
+    comp[a] = k.alpha * (comp[a] + (c * size * dir) * wj);
+  }
+  shift.c = {comp[0], comp[1], comp[2]};
+  rot = cardan_zxy(comp[5], comp[3], comp[4]);
+}
+
 void Walker::update_truth(const Kin& k) {
   truth_.t = t_;
   truth_.phase = k.phase.v;
@@ -530,15 +629,25 @@ void Walker::update_truth(const Kin& k) {
     truth_.q[s] = to_quat(Rv);
     truth_.omega[s] = body_angular_velocity(R);
     truth_.omega_dot[s] = body_angular_acceleration(R);
-    const JVec3 p = k.origin[s] + R * mount_[s].imu_pos;
+    JVec3 shift;
+    JMat3 dR;
+    soft_tissue(s, k, shift, dR);
+    const JVec3 p = k.origin[s] + R * (JVec3::constant(mount_[s].imu_pos) + shift);
+    const JMat3 Ri = R * dR;  // the skin-borne IMU's orientation before q_SI
+    const Mat3 Riv = Ri.value();
     truth_.imu_pos[s] = p.value();
     truth_.imu_acc[s] = p.d2();
+    truth_.sta_shift[s] = shift.value();
+    truth_.sta_angle[s] = Eigen::AngleAxisd(dR.value()).angle();
+    truth_.imu_q[s] = (to_quat(Riv) * mount_[s].q_si).normalized();
+    truth_.imu_gyr[s] = mount_[s].q_si.conjugate() * body_angular_velocity(Ri);
     // eq 6: the accelerometer measures a - g, in the IMU frame (q_SI^* R^T).
     truth_.specific_force[s] =
-        mount_[s].q_si.conjugate() * (Rv.transpose() * (p.d2() - gravity_earth()));
+        mount_[s].q_si.conjugate() * (Riv.transpose() * (p.d2() - gravity_earth()));
+    const Vec3 bone_imu = (k.origin[s] + R * mount_[s].imu_pos).value();
     for (int i = 0; i < mount_[s].point_count; ++i) {
       const int j = mount_[s].joints[i];
-      truth_.joint_centre[j][kJointProx[j] == s ? 0 : 1] = p.value() + Rv * mount_[s].points[i];
+      truth_.joint_centre[j][kJointProx[j] == s ? 0 : 1] = bone_imu + Rv * mount_[s].points[i];
     }
   }
   for (int side = 0; side < 2; ++side) {
@@ -562,11 +671,9 @@ void Walker::fill_frame(const Kin& k, Frame& frame) {
   const double dt = index_ == 0 ? 0.0 : t_ - truth_.t;
   update_truth(k);
   for (int s = 0; s < kSegmentCount; ++s) {
-    const Quat q_is = mount_[s].q_si.conjugate();
-    const Mat3 Rt = k.R[s].value().transpose();
-    Vec3 gyr = q_is * truth_.omega[s];
+    Vec3 gyr = truth_.imu_gyr[s];
     Vec3 acc = truth_.specific_force[s];
-    Vec3 mag = q_is * (Rt * field_.at(truth_.imu_pos[s]));
+    Vec3 mag = truth_.imu_q[s].conjugate() * field_.at(truth_.imu_pos[s]);
     errors_[s].apply(index_, dt, gyr, acc, mag);
     ImuSample& out = frame.imus[s];
     out.gyr = gyr;
@@ -658,6 +765,16 @@ std::string Walker::description_yaml() const {
     os << "# root contact-point acceleration (eq 27 residual) while walking: rms " << r.rms
        << ", p95 " << r.p95 << ", max " << r.max << " m/s^2 over " << r.samples << " samples\n";
   }
+  os << "# mounting in this description: "
+     << (cfg_.exact_description ? "the TRUE q_si and lever arms (--exact-description)"
+                                : "NOMINAL (identity q_si, anthropometric lever arms); the true "
+                                  "mounting is unknown to the user, as in a lab")
+     << "\n";
+  os << "# mounting errors: q_si "
+     << (cfg_.mount_error_rad > 0.0 ? "exactly " + std::to_string(cfg_.mount_error_rad * 180.0 / kPi)
+                                    : "scale " + std::to_string(cfg_.mount_tilt_rad * 180.0 / kPi))
+     << " deg, lever arms " << cfg_.lever_arm_error_m << " m, soft tissue x" << cfg_.soft_tissue
+     << "\n";
   os << "body: {height_m: " << body_.height << ", mass_kg: " << body_.mass << "}\n";
   os << "reference_world: \""
      << (cfg_.condition == Condition::kTreadmill ? "treadmill frame" : "room frame")
@@ -666,7 +783,10 @@ std::string Walker::description_yaml() const {
   os << "segments:\n";
   for (int s = 0; s < kSegmentCount; ++s) {
     const Mounting& m = mount_[s];
-    const Quat q = m.q_si.normalized();
+    const bool exact = cfg_.exact_description;
+    const Quat q = exact ? m.q_si.normalized() : Quat::Identity();
+    const std::array<Vec3, 2>& pts = exact ? m.points : m.nominal_points;
+    const Vec3& ipos = exact ? m.imu_pos : m.nominal_imu_pos;
     os << "  " << kSegmentNames[s] << ":\n";
     os << "    imu: " << kSegmentNames[s] << "\n";
     if (s == kRFoot) os << "    insole: r_insole\n";
@@ -675,11 +795,11 @@ std::string Walker::description_yaml() const {
     os << "      q_si: [" << q.w() << ", " << q.x() << ", " << q.y() << ", " << q.z() << "]\n";
     os << "      points: {";
     for (int i = 0; i < m.point_count; ++i)
-      os << (i ? ", " : "") << kJointNames[m.joints[i]] << ": " << vec(m.points[i]);
+      os << (i ? ", " : "") << kJointNames[m.joints[i]] << ": " << vec(pts[i]);
     os << "}\n";
     if (s == kRFoot || s == kLFoot) {
       os << "      origin: " << kJointNames[m.joints[0]] << "\n";
-      os << "      imu_height: " << (m.imu_pos.y() + body_.ankle_height) << "\n";
+      os << "      imu_height: " << (ipos.y() + body_.ankle_height) << "\n";
     }
   }
   return os.str();

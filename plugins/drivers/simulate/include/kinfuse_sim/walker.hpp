@@ -86,6 +86,18 @@ struct WalkConfig {
   double north_heading_rad = 0.5;     ///< magnetic north from world X (rotation about -Y... see
                                       ///< FieldModel), 30 deg by default
   double mount_tilt_rad = 0.14;       ///< scale of the fixed IMU mounting rotations q_SI (8 deg)
+  /// > 0: every IMU's q_SI is a rotation of exactly this angle about a seeded random axis
+  /// (uniform on the sphere), replacing the mount_tilt_rad draw. rad.
+  double mount_error_rad = 0.0;
+  /// Size of the IMU position error: each IMU sits this far (m) from its nominal place, in a
+  /// seeded random direction of the segment frame (the description's lever arms are then off).
+  double lever_arm_error_m = 0.0;
+  /// Soft-tissue artefact scale: 0 off, 1 the literature sizes of docs/simulator.md (IMU motion
+  /// relative to the bone, correlated with gait phase, plus a damped wobble after heel strike).
+  double soft_tissue = 0.0;
+  /// true: the description holds the true q_SI and lever arms; false (default): the nominal
+  /// ones a user would write (identity q_SI, the anthropometric IMU places).
+  bool exact_description = false;
   bool noise = true;                  ///< false: exact signals (no noise, bias, scale, saturation)
   ImuErrorParams imu_errors;          ///< used when noise is on (see default_imu_errors())
   double insole_force_noise_n = 5.0;  ///< sd while loaded
@@ -99,13 +111,26 @@ ImuErrorParams default_imu_errors();
 
 /// How one IMU sits on its segment, and where the segment's joint centres are.
 struct Mounting {
-  Quat q_si = Quat::Identity();  ///< IMU -> segment (eqs 3-5)
-  Vec3 imu_pos = Vec3::Zero();   ///< IMU position in the segment frame, m
-  /// IMU -> joint centre vectors in the segment frame (recording description `points`).
+  Quat q_si = Quat::Identity();  ///< IMU -> segment (eqs 3-5), true
+  Vec3 imu_pos = Vec3::Zero();   ///< IMU position in the segment frame, m, true (bone-fixed)
+  Vec3 nominal_imu_pos = Vec3::Zero();  ///< where it was meant to sit (anthropometric place)
+  /// IMU -> joint centre vectors in the segment frame (recording description `points`), true.
   std::array<int, 2> joints{{-1, -1}};
   std::array<Vec3, 2> points{};
+  std::array<Vec3, 2> nominal_points{};  ///< the same from the nominal IMU place
   int point_count = 0;
 };
+
+/// Soft-tissue artefact sizes of one segment (docs/simulator.md): peak translation (m) and
+/// rotation (rad) of the gait-phase component, and of the wobble after heel strike, its
+/// frequency (Hz) and decay time (s).
+struct SoftTissue {
+  double translation = 0.0, rotation = 0.0;
+  double wobble_translation = 0.0, wobble_rotation = 0.0;
+  double wobble_hz = 0.0, wobble_decay_s = 0.04;
+};
+/// The sizes used at soft_tissue = 1 for a segment.
+SoftTissue soft_tissue_sizes(int segment);
 
 /// The exact state at one sample, for tests and reports.
 struct Truth {
@@ -118,6 +143,10 @@ struct Truth {
   std::array<Vec3, kSegmentCount> imu_pos{};    ///< IMU position, world, m
   std::array<Vec3, kSegmentCount> imu_acc{};    ///< its second derivative, world, m/s^2
   std::array<Vec3, kSegmentCount> specific_force{};  ///< IMU frame, exact (eq 6)
+  std::array<Vec3, kSegmentCount> imu_gyr{};         ///< angular rate, IMU frame, exact
+  std::array<Quat, kSegmentCount> imu_q{};           ///< IMU -> world (with q_SI and artefact)
+  std::array<Vec3, kSegmentCount> sta_shift{};       ///< artefact translation, segment frame
+  std::array<double, kSegmentCount> sta_angle{};     ///< artefact rotation angle, rad
   /// Joint centre of each joint as computed from the proximal [0] and distal [1] segment.
   std::array<std::array<Vec3, 2>, kJointCount> joint_centre{};
   std::array<double, 2> weight{};     ///< pelvis-pin weight of each foot
@@ -176,6 +205,7 @@ class Walker {
   void advance_to(double t);
   void fill_frame(const Kin& k, Frame& frame);
   void update_truth(const Kin& k);
+  void soft_tissue(int segment, const Kin& k, JVec3& shift, JMat3& rot) const;
   double frequency(double phase, double* d_phase) const;
   void calibrate_amplitude();
   Vec3 cycle_displacement() const;

@@ -1,0 +1,132 @@
+// Sensor-to-segment calibration (`kinfuse calibrate`, docs/calibration.md): estimates, per
+// segment, the IMU -> segment rotation q_SI (eqs 3-5) and where the IMU sits (hence the
+// `points`, IMU -> joint-centre vectors of the segment model, and a foot's `imu_height`, eq 28)
+// from what an ordinary recording holds: a still upright stance at the start and the walking
+// that follows.
+//
+// Method (each step refuses by name when the data cannot determine its quantity):
+//  1. still period: the longest start where every IMU's angular rate and specific force are
+//     steady; its mean angular rate is the gyroscope bias, its mean specific force the segment's
+//     superior axis Y in the IMU frame (upright stance, method notes section 1);
+//  2. heading about Y: per hinge joint (knee, ankle) the axis both gyroscopes agree on (Seel,
+//     Schauer, Raisch 2012: minimise sum (|w1 x j1| - |w2 x j2|)^2, Gauss-Newton), which is the
+//     segment Z axis; a segment with no hinge (the HAT) takes the heading the hinge-calibrated
+//     segments have relative to the magnetic field while standing (the segments face the same
+//     way in the upright stance), else the dominant flexion axis of its ball joints (hips); the
+//     nominal q_SI resolves the sign of each axis (it must be within 90 deg of the truth);
+//  3. IMU place: the accelerations of each joint centre transferred from both segments (eq 1)
+//     must agree in magnitude (Seel 2012; Crabolu et al. 2017 use the vector form): one
+//     Gauss-Newton least squares over every joint at once whose unknowns are each IMU's
+//     displacement from its nominal place in the segment frame (the joint centres' positions
+//     relative to each other within a segment are those of the nominal description).
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "kinfuse/types.hpp"
+#include "kinfuse_core/topology.hpp"
+
+namespace kinfuse::core::calib {
+
+/// What to read: the same assembly `kinfuse run` does (topology + description + overrides,
+/// driver by name).
+struct CalibrationRequest {
+  std::filesystem::path topology;                    ///< topology file (configs/*.yaml)
+  std::filesystem::path recording;                   ///< the recording
+  std::optional<std::filesystem::path> description;  ///< nominal description (else beside it)
+  std::vector<std::string> overrides;                ///< "a.b=value" overrides, as `kinfuse run`
+  std::string driver = "csv";                        ///< SensorDriver plugin reading it
+  std::vector<std::filesystem::path> plugin_paths;   ///< extra plugin directories
+};
+
+/// The nominal segment model geometry the calibration starts from (from model_params).
+struct NominalSegment {
+  Quat q_si = Quat::Identity();                        ///< IMU -> segment
+  std::vector<std::pair<std::string, Vec3>> points;    ///< IMU -> point, segment frame, m
+  double imu_height = kMissing;                        ///< foot: IMU above the sole, m (NaN: none)
+  std::string origin;                                  ///< foot: the point at the frame origin
+  std::string where;                                   ///< where the segment was configured
+};
+
+/// A recording read into memory for calibration: per topology segment its IMU samples.
+struct CalibrationInput {
+  Topology topology;                             ///< assembled (nominal) topology
+  std::vector<NominalSegment> nominal;           ///< per topology segment
+  std::vector<double> t;                         ///< sample times, s
+  std::vector<std::vector<Vec3>> gyr, acc;       ///< [segment][sample], IMU frame; NaN = missing
+  std::vector<std::vector<Vec3>> mag;            ///< the same for the magnetometer (may be NaN)
+  std::string recording;                         ///< its name, for messages and the header
+  std::string description_text;                  ///< the driver's description (kept in header)
+};
+
+/// Reads a recording for calibration through the loader, the driver and assemble_topology() —
+/// the one place that does so, so it can follow `kinfuse run`'s assembly. Throws DataError /
+/// UsageError with the file or entry named (unknown source, topology errors, empty recording).
+CalibrationInput read_calibration_input(const CalibrationRequest& request);
+
+/// Parses the nominal geometry of one segment (q_si, points, imu_height, origin).
+NominalSegment parse_nominal(const SegmentSpec& segment);
+
+/// Thresholds of the method (SI units).
+struct CalibrationOptions {
+  double still_gyr = 0.12;       ///< rad/s: |w - mean| below this on every IMU while still
+  double still_acc = 0.35;       ///< m/s^2: |a - mean| below this while still
+  double min_still_s = 0.5;      ///< shortest usable still period
+  double max_still_s = 10.0;     ///< at most this much of the start is averaged
+  double min_motion_s = 20.0;    ///< shortest usable walking part
+  double min_flexion_rms = 0.6;  ///< rad/s: rms relative rate about a hinge axis to use it
+  double max_hinge_residual = 0.35;  ///< hinge fit rms / rms relative rate above: not a hinge
+  double max_lever_shift = 0.10;     ///< m: an IMU estimated farther from its nominal place is
+                                     ///< refused (data inconsistent with the nominal geometry)
+  double min_lever_excitation = 2.0;  ///< 1/s^2: rms change of the joint-acceleration residual
+                                      ///< per m of IMU displacement in the segment's weakest
+                                      ///< direction, below which its lever arms are refused
+  double max_lever_sd = 0.01;  ///< m: predicted sd of the IMU place in its weakest direction
+                               ///< (residual rms / sqrt(smallest eigenvalue)) above: refused
+  double lowpass_s = 0.08;  ///< width of the centred box filter (applied twice) on the angular
+                           ///< rates of the hinge fits, s (0: none). The lever-arm fit uses the
+                           ///< raw signals: filtering vectors in two frames that rotate against
+                           ///< each other would bias it.
+  bool heading_pca = false;  ///< true: a hinge segment's Z is the principal axis of its own
+                             ///< angular rate (normal to Y) instead of the hinge fit
+  double max_mag_spread_deg = 8.0;  ///< spread (median absolute deviation) of the standing
+                                    ///< magnetic headings above which they are not used
+};
+
+/// One estimated (or refused) quantity of one segment.
+struct QuantityReport {
+  std::string segment;
+  std::string quantity;      ///< "inclination", "heading", "lever_arms"
+  bool estimated = false;    ///< false: refused, the nominal value is kept
+  std::string method;        ///< how it was estimated (or why refused)
+  double change = kMissing;  ///< deg (rotations) or m (lever arms) away from the nominal
+  double residual = kMissing;    ///< fit residual (rms, in the unit of the fit)
+  double excitation = kMissing;  ///< rms of the exciting signal (rad/s or m/s^2)
+  double condition = kMissing;   ///< smallest / largest singular value of the fit, 0..1
+  std::string samples;           ///< which samples ("0-299", "500-12499")
+};
+
+/// The result: the calibrated geometry per topology segment, and the report.
+struct CalibrationResult {
+  std::vector<NominalSegment> segments;  ///< calibrated (refused parts keep nominal values)
+  std::vector<QuantityReport> reports;   ///< one per segment and quantity
+  std::size_t still_begin = 0, still_end = 0;  ///< still period [begin, end) in samples
+  std::size_t motion_begin = 0, motion_end = 0;  ///< the part used for heading / lever arms
+  std::vector<std::string> notes;  ///< general findings (no still period, NaN samples, ...)
+  /// Number of quantities estimated (0: nothing could be estimated).
+  std::size_t estimated_count() const;
+};
+
+/// Runs the calibration. Throws DataError when the input is unusable as a whole (no samples,
+/// every sample missing); refusals of single quantities are reported, not thrown.
+CalibrationResult calibrate(const CalibrationInput& input, const CalibrationOptions& options = {});
+
+/// The calibration as a recording description (kinfuse_recording: 1): the header (comments)
+/// says what was estimated from which samples with the quality figures, then body data and per
+/// segment imu, insole and model_params (q_si, points, origin, imu_height).
+std::string calibration_yaml(const CalibrationInput& input, const CalibrationResult& result);
+
+}  // namespace kinfuse::core::calib

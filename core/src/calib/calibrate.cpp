@@ -1,0 +1,686 @@
+// calibrate(): still period, hinge axes (Seel, Schauer, Raisch 2012), IMU places from the joint
+// centres' accelerations (Seel 2012; Crabolu et al. 2017). See calibrate.hpp and
+// docs/calibration.md.
+#include "kinfuse_core/calibrate.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <sstream>
+
+#include "kinfuse/errors.hpp"
+#include "kinfuse/kinematics.hpp"
+
+namespace kinfuse::core::calib {
+
+namespace {
+
+constexpr double kRad2Deg = 180.0 / std::numbers::pi;
+
+bool finite(const Vec3& v) {
+  return v.allFinite();
+}
+
+std::string range_text(std::size_t a, std::size_t b) {
+  return b > a ? std::to_string(a) + "-" + std::to_string(b - 1) : "none";
+}
+
+Mat3 skew(const Vec3& v) {
+  Mat3 m;
+  m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return m;
+}
+
+/// An orthonormal pair spanning the plane normal to unit j.
+void tangent_basis(const Vec3& j, Vec3& t1, Vec3& t2) {
+  const Vec3 a = std::abs(j.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY();
+  t1 = j.cross(a).normalized();
+  t2 = j.cross(t1);
+}
+
+/// The hinge fit of one joint: axes in the proximal and distal IMU frames.
+struct HingeFit {
+  bool ok = false;
+  Vec3 jp = Vec3::UnitZ(), jd = Vec3::UnitZ();
+  double residual = kMissing;  ///< rms of |wp x jp| - |wd x jd|, rad/s
+  double flexion = kMissing;   ///< rms of the relative rate about the axis, rad/s
+  double condition = kMissing;
+};
+
+/// Seel, Schauer, Raisch 2012: minimise sum (|wp x jp| - |wd x jd|)^2 over unit jp, jd
+/// (Gauss-Newton on tangent-plane steps, renormalised).
+HingeFit fit_hinge(const std::vector<Vec3>& wp, const std::vector<Vec3>& wd,
+                   const std::vector<std::size_t>& use, Vec3 jp, Vec3 jd) {
+  HingeFit f;
+  jp.normalize();
+  jd.normalize();
+  double cond = kMissing;
+  for (int it = 0; it < 30; ++it) {
+    Vec3 p1, p2, d1, d2;
+    tangent_basis(jp, p1, p2);
+    tangent_basis(jd, d1, d2);
+    Eigen::Matrix4d H = Eigen::Matrix4d::Zero();
+    Eigen::Vector4d g = Eigen::Vector4d::Zero();
+    for (std::size_t i : use) {
+      const Vec3 cp = wp[i].cross(jp), cd = wd[i].cross(jd);
+      const double np = cp.norm(), nd = cd.norm();
+      if (np < 1e-9 || nd < 1e-9) continue;
+      const double e = np - nd;
+      const Vec3 gp = (cp / np).cross(wp[i]), gd = (cd / nd).cross(wd[i]);
+      Eigen::Vector4d J(gp.dot(p1), gp.dot(p2), -gd.dot(d1), -gd.dot(d2));
+      H += J * J.transpose();
+      g += J * e;
+    }
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> es(H);
+    const double lmax = es.eigenvalues().maxCoeff();
+    if (!(lmax > 0.0)) return f;
+    cond = std::sqrt(std::max(0.0, es.eigenvalues().minCoeff()) / lmax);
+    const Eigen::Vector4d step = -(H + 1e-9 * lmax * Eigen::Matrix4d::Identity()).ldlt().solve(g);
+    jp = (jp + step(0) * p1 + step(1) * p2).normalized();
+    jd = (jd + step(2) * d1 + step(3) * d2).normalized();
+    if (step.norm() < 1e-7) break;
+  }
+  // Relative sign: the two segments rotate together about the axis (positive correlation).
+  double corr = 0.0;
+  for (std::size_t i : use) corr += wp[i].dot(jp) * wd[i].dot(jd);
+  if (corr < 0.0) jd = -jd;
+  double se = 0.0, sf = 0.0;
+  std::size_t n = 0;
+  for (std::size_t i : use) {
+    const double e = wp[i].cross(jp).norm() - wd[i].cross(jd).norm();
+    const double r = wd[i].dot(jd) - wp[i].dot(jp);
+    se += e * e;
+    sf += r * r;
+    ++n;
+  }
+  if (n == 0) return f;
+  f.ok = true;
+  f.jp = jp;
+  f.jd = jd;
+  f.residual = std::sqrt(se / n);
+  f.flexion = std::sqrt(sf / n);
+  f.condition = cond;
+  return f;
+}
+
+/// Two passes of a centred moving average of `box` samples over the valid samples (invalid
+/// ones are bridged by the neighbours; their output stays as it was).
+std::vector<Vec3> smooth(const std::vector<Vec3>& x, const std::vector<char>& valid, int box) {
+  std::vector<Vec3> a = x, b = x;
+  if (box <= 1) return a;
+  const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(x.size()), h = box / 2;
+  for (int pass = 0; pass < 2; ++pass) {
+    const std::vector<Vec3>& src = pass == 0 ? x : a;
+    std::vector<Vec3>& dst = pass == 0 ? b : a;
+    // Prefix sums over valid samples.
+    std::vector<Vec3> cs(static_cast<std::size_t>(n) + 1, Vec3::Zero());
+    std::vector<std::ptrdiff_t> cn(static_cast<std::size_t>(n) + 1, 0);
+    for (std::ptrdiff_t i = 0; i < n; ++i) {
+      const bool ok = valid[static_cast<std::size_t>(i)] && src[static_cast<std::size_t>(i)].allFinite();
+      cs[i + 1] = cs[i] + (ok ? src[static_cast<std::size_t>(i)] : Vec3::Zero());
+      cn[i + 1] = cn[i] + (ok ? 1 : 0);
+    }
+    for (std::ptrdiff_t i = 0; i < n; ++i) {
+      if (!valid[static_cast<std::size_t>(i)]) continue;
+      const std::ptrdiff_t lo = std::max<std::ptrdiff_t>(0, i - h), hi = std::min(n, i + h + 1);
+      const std::ptrdiff_t c = cn[hi] - cn[lo];
+      if (c > 0) dst[static_cast<std::size_t>(i)] = (cs[hi] - cs[lo]) / static_cast<double>(c);
+    }
+    if (pass == 0) a = b;
+  }
+  return a;
+}
+
+enum class JointKind { kHinge, kBall, kUnknown };
+
+JointKind joint_kind(AnglePreset p) {
+  switch (p) {
+    case AnglePreset::kKneeRight:
+    case AnglePreset::kKneeLeft:
+    case AnglePreset::kAnkleRight:
+    case AnglePreset::kAnkleLeft:
+      return JointKind::kHinge;
+    case AnglePreset::kHipRight:
+    case AnglePreset::kHipLeft:
+      return JointKind::kBall;
+    default:
+      return JointKind::kUnknown;
+  }
+}
+
+const Vec3* find_point(const NominalSegment& s, const std::string& name) {
+  for (const auto& [n, v] : s.points)
+    if (n == name) return &v;
+  return nullptr;
+}
+
+Mat3 rotation_from_axes(const Vec3& y_in_imu, const Vec3& z_in_imu) {
+  const Vec3 y = y_in_imu.normalized();
+  const Vec3 z = (z_in_imu - z_in_imu.dot(y) * y).normalized();
+  const Vec3 x = y.cross(z);
+  Mat3 R;  // IMU -> segment: rows are the segment axes in IMU coordinates
+  R.row(0) = x.transpose();
+  R.row(1) = y.transpose();
+  R.row(2) = z.transpose();
+  return R;
+}
+
+double angle_deg(const Quat& a, const Quat& b) {
+  return kRad2Deg * a.angularDistance(b);
+}
+
+}  // namespace
+
+std::size_t CalibrationResult::estimated_count() const {
+  std::size_t n = 0;
+  for (const auto& r : reports) n += r.estimated ? 1 : 0;
+  return n;
+}
+
+CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions& opt) {
+  const std::size_t ns = in.topology.segments.size();
+  const std::size_t N = in.t.size();
+  if (ns == 0) throw DataError("calibrate: the topology has no segments");
+  if (in.gyr.size() != ns || in.acc.size() != ns || in.nominal.size() != ns)
+    throw UsageError("calibrate: input sized for another topology");
+  CalibrationResult res;
+  res.segments = in.nominal;
+
+  // Valid samples: every segment's IMU finite.
+  std::vector<char> valid(N, 1);
+  std::size_t missing = 0;
+  for (std::size_t i = 0; i < N; ++i) {
+    for (std::size_t s = 0; s < ns; ++s)
+      if (!finite(in.gyr[s][i]) || !finite(in.acc[s][i])) valid[i] = 0;
+    missing += valid[i] ? 0 : 1;
+  }
+  if (missing == N)
+    throw DataError(in.recording + ": every sample has a missing IMU value (NaN or stale)");
+  if (missing > 0)
+    res.notes.push_back(std::to_string(missing) + " of " + std::to_string(N) +
+                        " samples have a missing IMU value (NaN or stale) and were skipped");
+  const double duration = in.t.back() - in.t.front();
+
+  // 1. The still period at the start.
+  std::size_t i0 = 0;
+  while (i0 < N && !valid[i0]) ++i0;
+  std::size_t still_end = i0;
+  {
+    std::vector<Vec3> a_ref(ns);
+    for (std::size_t s = 0; s < ns; ++s) a_ref[s] = in.acc[s][i0];
+    for (std::size_t i = i0; i < N; ++i) {
+      if (in.t[i] - in.t[i0] > opt.max_still_s) break;
+      if (!valid[i]) continue;
+      bool quiet = true;
+      for (std::size_t s = 0; s < ns && quiet; ++s)
+        quiet = in.gyr[s][i].norm() < opt.still_gyr && (in.acc[s][i] - a_ref[s]).norm() < opt.still_acc;
+      if (!quiet) break;
+      still_end = i + 1;
+    }
+    // Drop the last 0.25 s: the onset of motion starts below the thresholds.
+    if (still_end > i0) {
+      const double t_cut = in.t[still_end - 1] - 0.25;
+      while (still_end > i0 + 1 && in.t[still_end - 1] > t_cut) --still_end;
+    }
+  }
+  const double still_s = still_end > i0 ? in.t[still_end - 1] - in.t[i0] : 0.0;
+  const bool have_still = still_s >= opt.min_still_s;
+  res.still_begin = i0;
+  res.still_end = have_still ? still_end : i0;
+  std::vector<Vec3> bias(ns, Vec3::Zero()), up(ns), mag(ns, Vec3::Constant(kMissing));
+  std::vector<double> up_spread(ns, kMissing);
+  for (std::size_t s = 0; s < ns; ++s) {
+    const Mat3 Rn = in.nominal[s].q_si.toRotationMatrix();  // IMU -> segment
+    up[s] = Rn.transpose() * Vec3::UnitY();
+    if (!have_still) continue;
+    Vec3 w = Vec3::Zero(), a = Vec3::Zero();
+    std::size_t n = 0;
+    for (std::size_t i = i0; i < still_end; ++i)
+      if (valid[i]) {
+        w += in.gyr[s][i];
+        a += in.acc[s][i];
+        ++n;
+      }
+    bias[s] = w / n;
+    up[s] = (a / n).normalized();
+    if (s < in.mag.size() && in.mag[s].size() == N) {
+      Vec3 m = Vec3::Zero();
+      std::size_t nm = 0;
+      for (std::size_t i = i0; i < still_end; ++i)
+        if (valid[i] && finite(in.mag[s][i])) {
+          m += in.mag[s][i];
+          ++nm;
+        }
+      if (nm * 2 > n) mag[s] = m / nm;
+    }
+    double ss = 0.0;
+    for (std::size_t i = i0; i < still_end; ++i)
+      if (valid[i]) ss += (in.acc[s][i] - a / n).squaredNorm();
+    up_spread[s] = std::sqrt(ss / n);
+  }
+  if (!have_still)
+    res.notes.push_back("no still period at the start (" + std::to_string(still_s) +
+                        " s quiet, at least " + std::to_string(opt.min_still_s) +
+                        " s needed): gyroscope biases not removed");
+
+  // 2. The motion part: everything after the still period.
+  res.motion_begin = have_still ? still_end : i0;
+  res.motion_end = N;
+  std::vector<std::size_t> motion;
+  for (std::size_t i = res.motion_begin + 1; i + 1 < N; ++i)
+    if (valid[i] && valid[i - 1] && valid[i + 1]) motion.push_back(i);
+  const double motion_s =
+      res.motion_begin < N ? in.t.back() - in.t[res.motion_begin] : 0.0;
+  const bool long_enough = motion_s >= opt.min_motion_s;
+  if (!long_enough)
+    res.notes.push_back("only " + std::to_string(motion_s) + " s after the still period (" +
+                        std::to_string(opt.min_motion_s) + " s of walking needed; recording " +
+                        std::to_string(duration) + " s)");
+  // Low-pass (two passes of a centred box of 80 ms: zero phase, first null at 12.5 Hz) against
+  // soft-tissue wobble and impacts; the gait itself is below about 6 Hz.
+  double mean_dt = N > 1 ? (in.t.back() - in.t.front()) / static_cast<double>(N - 1) : 0.01;
+  if (!(mean_dt > 0.0)) mean_dt = 0.01;
+  const int box = std::max(1, static_cast<int>(std::lround(opt.lowpass_s / mean_dt)));
+  std::vector<std::vector<Vec3>> w(ns), wdot(ns), acc_f(ns);
+  std::vector<std::vector<Mat3>> gam(ns);
+  std::vector<std::vector<Vec3>> wf(ns);  // low-passed rates for the hinge fits
+  for (std::size_t s = 0; s < ns; ++s) {
+    w[s].assign(N, Vec3::Zero());
+    wdot[s].assign(N, Vec3::Zero());
+    for (std::size_t i = 0; i < N; ++i)
+      if (valid[i]) w[s][i] = in.gyr[s][i] - bias[s];
+    for (std::size_t i : motion)
+      wdot[s][i] = (w[s][i + 1] - w[s][i - 1]) / (in.t[i + 1] - in.t[i - 1]);
+    // The transfer matrix G = [w]x^2 + [wdot]x (eq 1) from the raw rates.
+    std::array<std::vector<Vec3>, 3> cols;
+    for (auto& c : cols) c.assign(N, Vec3::Zero());
+    for (std::size_t i : motion) {
+      const Mat3 G = skew(w[s][i]) * skew(w[s][i]) + skew(wdot[s][i]);
+      for (int k = 0; k < 3; ++k) cols[k][i] = G.col(k);
+    }
+    std::vector<char> mv(N, 0);
+    for (std::size_t i : motion) mv[i] = 1;
+    (void)mv;
+    gam[s].assign(N, Mat3::Zero());
+    for (std::size_t i : motion)
+      for (int k = 0; k < 3; ++k) gam[s][i].col(k) = cols[k][i];
+    acc_f[s] = in.acc[s];
+    wf[s] = smooth(w[s], valid, box);
+  }
+  const auto& acc = acc_f;
+  // Motion energy per segment (rms angular rate over the motion part).
+  std::vector<double> w_rms(ns, 0.0);
+  for (std::size_t s = 0; s < ns; ++s) {
+    double ss = 0.0;
+    for (std::size_t i : motion) ss += w[s][i].squaredNorm();
+    w_rms[s] = motion.empty() ? 0.0 : std::sqrt(ss / motion.size());
+  }
+
+  bool walking = false;
+  for (std::size_t s = 0; s < ns; ++s) walking = walking || w_rms[s] >= 0.3;
+  if (long_enough && !walking)
+    res.notes.push_back("no walking after the still period (rms angular rate below 0.3 rad/s on "
+                        "every IMU: standing only)");
+  // Hinge axes per joint.
+  struct AxisVote {
+    Vec3 axis;
+    double weight;
+    std::string from;
+    const HingeFit* fit;
+  };
+  const auto& joints = in.topology.joints;
+  std::vector<HingeFit> fits(joints.size());
+  std::vector<JointKind> kinds(joints.size());
+  std::vector<std::vector<AxisVote>> hinge_votes(ns), ball_votes(ns);
+  std::vector<std::string> heading_why(ns);
+  for (std::size_t j = 0; j < joints.size(); ++j) {
+    const int p = in.topology.find_segment(joints[j].proximal);
+    const int d = in.topology.find_segment(joints[j].distal);
+    if (p < 0 || d < 0) continue;
+    kinds[j] = joint_kind(joints[j].angles);
+    if (!long_enough || !walking || motion.size() < 10) continue;
+    if (w_rms[p] < 0.3 || w_rms[d] < 0.3) {
+      std::ostringstream why;
+      why.precision(3);
+      const int still = w_rms[p] < 0.3 ? p : d;
+      why << joints[j].name << ": no flexion (" << in.topology.segments[still].name
+          << " does not move: rms angular rate " << w_rms[still] << " rad/s)";
+      for (int seg : {p, d})
+        if (heading_why[seg].empty()) heading_why[seg] = why.str();
+      continue;
+    }
+    const Vec3 zp = in.nominal[p].q_si.toRotationMatrix().transpose() * Vec3::UnitZ();
+    const Vec3 zd = in.nominal[d].q_si.toRotationMatrix().transpose() * Vec3::UnitZ();
+    HingeFit f = fit_hinge(wf[p], wf[d], motion, zp - zp.dot(up[p]) * up[p], zd - zd.dot(up[d]) * up[d]);
+    fits[j] = f;
+    if (!f.ok) continue;
+    const double ratio = f.residual / f.flexion;
+    const bool flexes = f.flexion >= opt.min_flexion_rms;
+    const bool hinge_like = ratio <= opt.max_hinge_residual;
+    std::ostringstream why;
+    why.precision(3);
+    if (!flexes)
+      why << joints[j].name << ": no flexion (relative rate about the axis " << f.flexion
+          << " rad/s rms, " << opt.min_flexion_rms << " needed)";
+    else if (!hinge_like && kinds[j] != JointKind::kBall)
+      why << joints[j].name << ": not a hinge in this motion (fit residual " << ratio
+          << " of the flexion rate, " << opt.max_hinge_residual << " allowed)";
+    for (int side = 0; side < 2; ++side) {
+      const int seg = side == 0 ? p : d;
+      Vec3 axis = side == 0 ? f.jp : f.jd;
+      const Vec3 zn = in.nominal[seg].q_si.toRotationMatrix().transpose() * Vec3::UnitZ();
+      if (axis.dot(zn) < 0.0) axis = -axis;  // the nominal mounting resolves the sign
+      if (!why.str().empty()) {
+        if (heading_why[seg].empty()) heading_why[seg] = why.str();
+        continue;
+      }
+      const double weight = f.flexion / std::max(f.residual, 1e-3);
+      if (kinds[j] == JointKind::kBall ||
+          (kinds[j] == JointKind::kUnknown && !hinge_like))
+        ball_votes[seg].push_back({axis, weight, joints[j].name, &fits[j]});
+      else
+        hinge_votes[seg].push_back({axis, weight, joints[j].name, &fits[j]});
+    }
+  }
+
+  // q_SI per segment.
+  std::vector<Mat3> R(ns);
+  std::vector<char> by_hinge(ns, 0);
+  std::vector<std::size_t> head_report(ns, 0);
+  for (std::size_t s = 0; s < ns; ++s) {
+    const std::string& name = in.topology.segments[s].name;
+    const Mat3 Rn = in.nominal[s].q_si.toRotationMatrix();
+    QuantityReport inc{name, "inclination", have_still, "", kMissing, kMissing, kMissing, kMissing,
+                       range_text(res.still_begin, res.still_end)};
+    if (have_still) {
+      inc.method = "mean specific force of the still period = segment Y (upright stance)";
+      inc.residual = up_spread[s];
+      Vec3 mean = Vec3::Zero();
+      for (std::size_t i = i0; i < still_end; ++i)
+        if (valid[i]) mean += in.acc[s][i];
+      inc.excitation = (mean / static_cast<double>(still_end - i0)).norm();
+      inc.condition = 1.0;
+      inc.change = kRad2Deg * std::acos(std::clamp(up[s].dot(Rn.transpose() * Vec3::UnitY()), -1.0, 1.0));
+    } else {
+      inc.method = "refused: no still period at the start (" + std::to_string(still_s) +
+                   " s quiet, " + std::to_string(opt.min_still_s) +
+                   " s needed); nominal inclination kept";
+      inc.samples = "none";
+    }
+    const auto& votes = !hinge_votes[s].empty() ? hinge_votes[s] : ball_votes[s];
+    QuantityReport head{name, "heading", false, "", kMissing, kMissing, kMissing, kMissing,
+                        range_text(res.motion_begin, res.motion_end)};
+    Vec3 z = Rn.transpose() * Vec3::UnitZ();
+    if (opt.heading_pca && !hinge_votes[s].empty()) {
+      // Principal axis of the segment's own angular rate, normal to Y.
+      Mat3 C = Mat3::Zero();
+      for (std::size_t i : motion) {
+        const Vec3 v = wf[s][i] - wf[s][i].dot(up[s]) * up[s];
+        C += v * v.transpose();
+      }
+      const Eigen::SelfAdjointEigenSolver<Mat3> es(C);
+      Vec3 a = es.eigenvectors().col(2);
+      if (a.dot(z) < 0.0) a = -a;
+      for (AxisVote& v : hinge_votes[s]) v.axis = a;
+    }
+    if (!votes.empty()) {
+      Vec3 sum = Vec3::Zero();
+      double wsum = 0.0, res_sum = 0.0, flex_sum = 0.0, cond = 1.0;
+      std::string from;
+      for (const AxisVote& v : votes) {
+        const Vec3 pz = v.axis - v.axis.dot(up[s]) * up[s];
+        sum += v.weight * pz;
+        wsum += v.weight;
+        res_sum += v.weight * v.fit->residual;
+        flex_sum += v.weight * v.fit->flexion;
+        cond = std::min(cond, v.fit->condition);
+        from += (from.empty() ? "" : " + ") + v.from;
+      }
+      const double tilt = std::abs(votes.front().axis.dot(up[s]));
+      if (sum.norm() < 0.3 * wsum || tilt > std::cos(30.0 / kRad2Deg)) {
+        head.method = "refused: the flexion axis (" + from +
+                      ") lies within 30 deg of the segment's long axis; nominal heading kept";
+      } else {
+        z = sum.normalized();
+        head.estimated = true;
+        head.method = (hinge_votes[s].empty() ? "dominant flexion axis of " : "hinge axis of ") +
+                      from + " (Seel et al. 2012), projected normal to Y";
+        head.residual = res_sum / wsum;
+        head.excitation = flex_sum / wsum;
+        head.condition = cond;
+      }
+    } else if (!long_enough) {
+      head.method = "refused: too short (" + std::to_string(motion_s) + " s of motion after the still period, " +
+                    std::to_string(opt.min_motion_s) + " s needed); nominal heading kept";
+      head.samples = "none";
+    } else if (!walking) {
+      head.method = "refused: no walking after the still period (standing only); nominal heading kept";
+      head.samples = "none";
+    } else {
+      head.method = "refused: " +
+                    (heading_why[s].empty() ? std::string("no joint of this segment flexes")
+                                            : heading_why[s]) +
+                    "; nominal heading kept";
+      head.samples = "none";
+    }
+    by_hinge[s] = head.estimated && !hinge_votes[s].empty();
+    R[s] = rotation_from_axes(up[s], z);
+    const Quat q(R[s]);
+    // Heading change: the rotation about Y between nominal-with-new-inclination and the result.
+    const Quat q_tilt_only(rotation_from_axes(up[s], Rn.transpose() * Vec3::UnitZ()));
+    if (head.estimated) head.change = angle_deg(q_tilt_only, q);
+    res.segments[s].q_si = q.normalized();
+    res.reports.push_back(inc);
+    head_report[s] = res.reports.size();
+    res.reports.push_back(head);
+  }
+
+  // Segments without a hinge (the HAT): the heading the hinge-calibrated segments have
+  // relative to the horizontal magnetic field while standing, if they agree; the segments face
+  // the same way in the upright stance.
+  std::vector<char> has_hinge(ns, 0);
+  for (std::size_t j = 0; j < joints.size(); ++j)
+    if (kinds[j] == JointKind::kHinge) {
+      const int p = in.topology.find_segment(joints[j].proximal), d = in.topology.find_segment(joints[j].distal);
+      if (p >= 0) has_hinge[p] = 1;
+      if (d >= 0) has_hinge[d] = 1;
+    }
+  if (have_still && walking) {
+    std::vector<double> phi;
+    for (std::size_t s = 0; s < ns; ++s) {
+      if (!by_hinge[s] || !finite(mag[s])) continue;
+      const Vec3 m = R[s] * mag[s];  // segment frame; Y is vertical while standing
+      if (std::hypot(m.x(), m.z()) < 0.2 * m.norm()) continue;
+      phi.push_back(std::atan2(m.z(), m.x()));
+    }
+    if (phi.size() >= 2) {
+      // Circular median: unwrap around the first value.
+      for (double& p : phi) p = phi.front() + std::remainder(p - phi.front(), 2.0 * std::numbers::pi);
+      std::vector<double> sorted = phi;
+      std::sort(sorted.begin(), sorted.end());
+      const double med = sorted[sorted.size() / 2];
+      std::vector<double> dev;
+      for (double p : phi) dev.push_back(std::abs(p - med));
+      std::sort(dev.begin(), dev.end());
+      const double mad = kRad2Deg * dev[dev.size() / 2];
+      for (std::size_t s = 0; s < ns; ++s) {
+        if (has_hinge[s] || !finite(mag[s])) continue;
+        QuantityReport& head = res.reports[head_report[s]];
+        if (mad > opt.max_mag_spread_deg) {
+          res.notes.push_back("standing magnetic headings of the hinge-calibrated segments spread "
+                              "by " + std::to_string(mad) + " deg (inhomogeneous field): not used for " +
+                              in.topology.segments[s].name);
+          continue;
+        }
+        const Vec3 hz = mag[s] - mag[s].dot(up[s]) * up[s];
+        if (hz.norm() < 0.2 * mag[s].norm()) continue;
+        const Vec3 h = hz.normalized(), k = up[s].cross(h);
+        const Vec3 z = std::sin(med) * h - std::cos(med) * k;
+        const Mat3 Rn = in.nominal[s].q_si.toRotationMatrix();
+        const Mat3 Rm = rotation_from_axes(up[s], z);
+        const Quat q_tilt_only(rotation_from_axes(up[s], Rn.transpose() * Vec3::UnitZ()));
+        if (angle_deg(q_tilt_only, Quat(Rm)) > 60.0) continue;  // implausible: keep the above
+        R[s] = Rm;
+        res.segments[s].q_si = Quat(Rm).normalized();
+        head.estimated = true;
+        head.method = "standing heading of " + std::to_string(phi.size()) +
+                      " hinge-calibrated segments relative to the horizontal magnetic field "
+                      "(median; segments parallel in the upright stance)";
+        head.residual = mad;
+        head.excitation = hz.norm();
+        head.condition = hz.norm() / mag[s].norm();
+        head.change = angle_deg(q_tilt_only, Quat(Rm));
+        head.samples = range_text(res.still_begin, res.still_end);
+      }
+    }
+  }
+
+  // 3. IMU places: displacement d_s of each IMU from its nominal place (segment frame).
+  // Residual per joint and sample: |a_p + G_p o_p| - |a_d + G_d o_d|, o = R^T (n - d).
+  std::vector<int> jp_idx, jd_idx;
+  std::vector<const Vec3*> np_pt, nd_pt;
+  for (const JointSpec& j : joints) {
+    const int p = in.topology.find_segment(j.proximal), d = in.topology.find_segment(j.distal);
+    if (p < 0 || d < 0) continue;
+    const Vec3* a = find_point(in.nominal[p], j.name);
+    const Vec3* b = find_point(in.nominal[d], j.name);
+    if (!a || !b) continue;
+    // A joint one of whose segments does not move says nothing about either IMU's place (and
+    // its mismatch would bias the other's): left out.
+    if (w_rms[p] < 0.3 || w_rms[d] < 0.3) continue;
+    jp_idx.push_back(p);
+    jd_idx.push_back(d);
+    np_pt.push_back(a);
+    nd_pt.push_back(b);
+  }
+  const std::size_t nj = jp_idx.size();
+  const int P = static_cast<int>(3 * ns);
+  Eigen::VectorXd delta = Eigen::VectorXd::Zero(P);
+  Eigen::MatrixXd Hdata = Eigen::MatrixXd::Zero(P, P);
+  std::vector<double> seg_res(ns, kMissing);
+  // Samples used: motion, not saturated or impact-clipped.
+  std::vector<std::size_t> lever_use;
+  if (long_enough) {
+    for (std::size_t i : motion) {
+      bool ok = true;
+      for (std::size_t s = 0; s < ns && ok; ++s)
+        ok = in.acc[s][i].cwiseAbs().maxCoeff() < 3.5 * 9.81 && in.gyr[s][i].norm() < 8.0;
+      if (ok) lever_use.push_back(i);
+    }
+  }
+  const double sigma_e = 0.5, sigma_p = 0.05;  // m/s^2 residual scale, m prior scale
+  double huber = 1e9;
+  if (!lever_use.empty() && nj > 0) {
+    for (int it = 0; it < 12; ++it) {
+      Eigen::MatrixXd H = Eigen::MatrixXd::Zero(P, P);
+      Eigen::VectorXd g = Eigen::VectorXd::Zero(P);
+      std::vector<double> abs_e;
+      abs_e.reserve(lever_use.size() * nj);
+      std::vector<double> ss(ns, 0.0);
+      std::vector<std::size_t> cnt(ns, 0);
+      for (std::size_t k = 0; k < nj; ++k) {
+        const int p = jp_idx[k], d = jd_idx[k];
+        const Vec3 op = R[p].transpose() * (*np_pt[k] - delta.segment<3>(3 * p));
+        const Vec3 od = R[d].transpose() * (*nd_pt[k] - delta.segment<3>(3 * d));
+        for (std::size_t i : lever_use) {
+          const Mat3& Gp = gam[p][i];
+          const Mat3& Gd = gam[d][i];
+          const Vec3 Ap = acc[p][i] + Gp * op, Ad = acc[d][i] + Gd * od;
+          const double np = Ap.norm(), nd = Ad.norm();
+          if (np < 1e-6 || nd < 1e-6) continue;
+          const double e = np - nd;
+          abs_e.push_back(std::abs(e));
+          ss[p] += e * e;
+          ss[d] += e * e;
+          ++cnt[p];
+          ++cnt[d];
+          const double wgt = std::abs(e) <= huber ? 1.0 : huber / std::abs(e);
+          const Eigen::RowVector3d Jp = -(Ap / np).transpose() * Gp * R[p].transpose();
+          const Eigen::RowVector3d Jd = (Ad / nd).transpose() * Gd * R[d].transpose();
+          H.block<3, 3>(3 * p, 3 * p) += wgt * Jp.transpose() * Jp;
+          H.block<3, 3>(3 * d, 3 * d) += wgt * Jd.transpose() * Jd;
+          H.block<3, 3>(3 * p, 3 * d) += wgt * Jp.transpose() * Jd;
+          H.block<3, 3>(3 * d, 3 * p) += wgt * Jd.transpose() * Jp;
+          g.segment<3>(3 * p) += wgt * Jp.transpose() * e;
+          g.segment<3>(3 * d) += wgt * Jd.transpose() * e;
+        }
+      }
+      if (abs_e.empty()) break;
+      std::nth_element(abs_e.begin(), abs_e.begin() + abs_e.size() / 2, abs_e.end());
+      huber = std::max(0.05, 2.0 * 1.4826 * abs_e[abs_e.size() / 2]);
+      for (std::size_t s = 0; s < ns; ++s)
+        seg_res[s] = cnt[s] ? std::sqrt(ss[s] / cnt[s]) : kMissing;
+      Hdata = H;
+      const double prior = sigma_e * sigma_e / (sigma_p * sigma_p);
+      const Eigen::MatrixXd A = H + prior * Eigen::MatrixXd::Identity(P, P);
+      const Eigen::VectorXd b = g + prior * delta;
+      const Eigen::VectorXd step = -A.ldlt().solve(b);
+      delta += step;
+      if (step.norm() < 1e-6) break;
+    }
+  }
+  for (std::size_t s = 0; s < ns; ++s) {
+    const std::string& name = in.topology.segments[s].name;
+    QuantityReport lev{name, "lever_arms", false, "", kMissing, kMissing, kMissing, kMissing,
+                       range_text(res.motion_begin, res.motion_end)};
+    bool in_joint = false;
+    for (std::size_t k = 0; k < nj; ++k) in_joint = in_joint || jp_idx[k] == static_cast<int>(s) || jd_idx[k] == static_cast<int>(s);
+    const Eigen::Matrix3d Hs = Hdata.block<3, 3>(3 * s, 3 * s);
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(Hs);
+    const double lmin = std::max(0.0, es.eigenvalues().minCoeff());
+    const double lmax = es.eigenvalues().maxCoeff();
+    const double excitation = lever_use.empty() ? 0.0 : std::sqrt(lmin / lever_use.size());
+    const Vec3 d = delta.segment<3>(3 * s);
+    if (long_enough && !walking) {
+      lev.method = "refused: no walking after the still period (standing only); nominal lever arms kept";
+      lev.samples = "none";
+    } else if (!in_joint && long_enough) {
+      lev.method = "refused: no joint centre shared with a segment while both move (a segment "
+                   "at rest, one leg not moving, or no joint in the topology); nominal kept";
+      lev.samples = "none";
+    } else if (!long_enough || lever_use.empty()) {
+      lev.method = "refused: too short (" + std::to_string(motion_s) +
+                   " s of motion after the still period); nominal lever arms kept";
+      lev.samples = "none";
+    } else if (excitation < opt.min_lever_excitation) {
+      std::ostringstream m;
+      m.precision(3);
+      m << "refused: too little motion to place the IMU (weakest direction excited "
+        << excitation << " 1/s^2, " << opt.min_lever_excitation
+        << " needed: the segment rotates too little, e.g. the pelvis in walking, or does not move); "
+           "nominal lever arms kept";
+      lev.method = m.str();
+      lev.excitation = excitation;
+    } else if (lmin > 0.0 && seg_res[s] / std::sqrt(lmin) > opt.max_lever_sd) {
+      std::ostringstream m;
+      m.precision(3);
+      m << "refused: the IMU place is determined to " << seg_res[s] / std::sqrt(lmin)
+        << " m (sd, weakest direction), " << opt.max_lever_sd << " m needed; nominal kept";
+      lev.method = m.str();
+      lev.excitation = excitation;
+    } else if (d.norm() > opt.max_lever_shift) {
+      std::ostringstream m;
+      m.precision(3);
+      m << "refused: the fit puts the IMU " << d.norm() << " m from its nominal place (more than "
+        << opt.max_lever_shift << " m: data inconsistent with the nominal geometry); nominal kept";
+      lev.method = m.str();
+      lev.excitation = excitation;
+    } else {
+      lev.estimated = true;
+      lev.method = "joint-centre accelerations of both segments agree (Seel 2012), Gauss-Newton "
+                   "over all joints, IMU displacement from its nominal place";
+      lev.change = d.norm();
+      lev.residual = seg_res[s];
+      lev.excitation = excitation;
+      lev.condition = lmax > 0.0 ? std::sqrt(lmin / lmax) : 0.0;
+      NominalSegment& out = res.segments[s];
+      for (auto& [pname, v] : out.points) v -= d;
+      if (std::isfinite(out.imu_height)) out.imu_height += d.y();
+    }
+    res.reports.push_back(lev);
+  }
+  return res;
+}
+
+}  // namespace kinfuse::core::calib

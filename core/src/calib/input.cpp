@@ -1,0 +1,95 @@
+// read_calibration_input(): a recording read into memory for `kinfuse calibrate`, assembled
+// exactly like `kinfuse run` assembles a run (loader, driver by name, assemble_topology).
+#include <cmath>
+
+#include "kinfuse/errors.hpp"
+#include "kinfuse/params.hpp"
+#include "kinfuse/sensor_driver.hpp"
+#include "kinfuse_core/calibrate.hpp"
+#include "kinfuse_core/config.hpp"
+#include "kinfuse_core/loader.hpp"
+
+namespace kinfuse::core::calib {
+
+namespace fs = std::filesystem;
+
+NominalSegment parse_nominal(const SegmentSpec& segment) {
+  NominalSegment n;
+  n.where = segment.where;
+  RawParams keep;
+  bool has_height = false;
+  for (const auto& [key, value] : segment.model_params) {
+    if (key == "q_si" || key == "points" || key == "imu_height" || key == "origin") {
+      keep.emplace_back(key, value);
+      has_height = has_height || key == "imu_height";
+    }
+  }
+  std::vector<ParamSpec> specs;
+  specs.push_back(param_quat("q_si", Quat::Identity(), "IMU -> segment"));
+  specs.push_back(param_required("points", ParamType::kVec3Map, "m", "IMU -> joint centres"));
+  specs.push_back(param_double("imu_height", 0.0, "m", -10.0, 10.0, "IMU above the sole"));
+  specs.push_back(param_string("origin", "", {}, "point at the frame origin"));
+  const Params p = validate("segment " + segment.name + " (" + segment.where + ")", specs, keep);
+  n.q_si = p.get_quat("q_si").normalized();
+  n.points = p.get_vec3_map("points");
+  n.imu_height = has_height ? p.get_double("imu_height") : kMissing;
+  n.origin = p.get_string("origin");
+  return n;
+}
+
+CalibrationInput read_calibration_input(const CalibrationRequest& request) {
+  // The same steps as `kinfuse run` (tools/kinfuse/cmd_run.cpp): plugin paths from the
+  // topology, the driver opened on the recording, the topology assembled with the description.
+  std::vector<fs::path> extra = request.plugin_paths;
+  {
+    const Topology raw = parse_topology(load_config_file(request.topology));
+    for (const fs::path& p : raw.plugin_paths)
+      extra.push_back(p.is_relative() ? request.topology.parent_path() / p : p);
+  }
+  PluginLoader loader(PluginLoader::default_search_paths(extra));
+  std::shared_ptr<SensorDriver> driver =
+      loader.create<SensorDriver>(request.driver, RawParams{}, "sensor driver " + request.driver);
+  driver->open(request.recording.string());
+  TopologyRequest tr;
+  tr.topology = request.topology;
+  tr.recording = request.recording;
+  if (request.description) tr.description = *request.description;
+  tr.overrides = request.overrides;
+
+  CalibrationInput in;
+  in.description_text = driver->recording_description();
+  in.topology = assemble_topology(tr, in.description_text);
+  check_layout(in.topology, driver->layout(), request.recording.string());
+  in.recording = request.recording.string();
+
+  const RecordingLayout& layout = driver->layout();
+  const std::size_t n = in.topology.segments.size();
+  std::vector<std::size_t> source(n, 0);
+  for (std::size_t s = 0; s < n; ++s) {
+    in.nominal.push_back(parse_nominal(in.topology.segments[s]));
+    for (std::size_t i = 0; i < layout.imu_sources.size(); ++i)
+      if (layout.imu_sources[i] == in.topology.segments[s].imu) source[s] = i;
+  }
+  in.gyr.assign(n, {});
+  in.acc.assign(n, {});
+  in.mag.assign(n, {});
+  Frame frame;
+  frame.resize_for(layout);
+  while (driver->read(frame)) {
+    if (!in.t.empty() && !(frame.t > in.t.back()))
+      throw DataError(in.recording + ": time does not increase at t = " + std::to_string(frame.t) +
+                      " s (after " + std::to_string(in.t.back()) + " s)");
+    in.t.push_back(frame.t);
+    for (std::size_t s = 0; s < n; ++s) {
+      const ImuSample& x = frame.imus[source[s]];
+      const bool ok = x.fresh && x.gyr.allFinite() && x.acc.allFinite();
+      in.gyr[s].push_back(ok ? x.gyr : Vec3::Constant(kMissing));
+      in.acc[s].push_back(ok ? x.acc : Vec3::Constant(kMissing));
+      in.mag[s].push_back(ok && x.mag.allFinite() ? x.mag : Vec3::Constant(kMissing));
+    }
+  }
+  if (in.t.empty()) throw DataError(in.recording + ": the recording has no samples");
+  return in;
+}
+
+}  // namespace kinfuse::core::calib

@@ -1,0 +1,240 @@
+// `kinfuse calibrate` on simulated walks whose true mounting is known: it recovers q_SI and the
+// lever arms from the still start and the walking, and refuses by name what the data cannot
+// determine.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <numbers>
+#include <string>
+
+#include "kinfuse/errors.hpp"
+#include "sim_input.hpp"
+
+namespace kinfuse::calib_test {
+namespace {
+
+constexpr double kDeg = 180.0 / std::numbers::pi;
+
+struct Errors {
+  double max_q_deg = 0.0;
+  double max_point_m = 0.0;
+};
+
+/// Largest q_SI angle and point error over the segments whose names pass `use`.
+const core::calib::QuantityReport* report(const core::calib::CalibrationResult& r,
+                                          const std::string& seg, const std::string& what);
+
+/// Largest q_SI angle error, and largest point error over the lever arms that were estimated
+/// (a refused one keeps its nominal value by design; the tests say which may be refused).
+Errors errors(const sim::Walker& w, const core::calib::CalibrationInput& in,
+              const core::calib::CalibrationResult& r,
+              const std::function<bool(const std::string&)>& use = {}) {
+  Errors e;
+  for (std::size_t s = 0; s < in.topology.segments.size(); ++s) {
+    const std::string& name = in.topology.segments[s].name;
+    if (use && !use(name)) continue;
+    const sim::Mounting& m = w.mounting(sim_segment(name));
+    const double dq = kDeg * r.segments[s].q_si.angularDistance(m.q_si);
+    e.max_q_deg = std::max(e.max_q_deg, dq);
+    double dp = 0.0;
+    for (int i = 0; i < m.point_count; ++i)
+      for (const auto& [pn, v] : r.segments[s].points)
+        if (pn == sim::joint_name(m.joints[i])) dp = std::max(dp, (v - m.points[i]).norm());
+    const auto* lev = report(r, name, "lever_arms");
+    if (lev && lev->estimated) e.max_point_m = std::max(e.max_point_m, dp);
+    std::printf("  %-8s q_si error %.2f deg (nominal %.2f), lever arms %.1f mm\n", name.c_str(), dq,
+                kDeg * in.nominal[s].q_si.angularDistance(m.q_si), 1000.0 * dp);
+  }
+  return e;
+}
+
+const core::calib::QuantityReport* report(const core::calib::CalibrationResult& r,
+                                          const std::string& seg, const std::string& what) {
+  for (const auto& q : r.reports)
+    if (q.segment == seg && q.quantity == what) return &q;
+  return nullptr;
+}
+
+/// Every quantity estimated except the HAT's lever arms, which gait does not excite (the
+/// pelvis rotates too little): refused by name.
+void expect_all_but_hat_lever_arms(const core::calib::CalibrationResult& r) {
+  for (const auto& q : r.reports) {
+    if (q.segment == "hat" && q.quantity == "lever_arms") {
+      EXPECT_FALSE(q.estimated);
+      EXPECT_NE(q.method.find("rotates too little"), std::string::npos) << q.method;
+      continue;
+    }
+    EXPECT_TRUE(q.estimated) << q.segment << " " << q.quantity << ": " << q.method;
+  }
+}
+
+TEST(Calibrate, RecoversMountingWithin2DegAndLeverArmsWithin2cmWithoutSoftTissue) {
+  for (std::uint64_t seed : {1, 2}) {
+    sim::Walker w(walk(2.0, 10.0, 0.03, 0.0, seed));  // the nominal is 10 deg and 3 cm off
+    const auto in = make_input(w);
+    const auto r = core::calib::calibrate(in);
+    expect_all_but_hat_lever_arms(r);
+    const Errors e = errors(w, in, r);
+    EXPECT_LT(e.max_q_deg, 2.0) << "seed " << seed;
+    EXPECT_LT(e.max_point_m, 0.02) << "seed " << seed;
+  }
+}
+
+// Soft-tissue artefacts (docs/simulator.md) bias the hinge fits and the joint-centre fit: the
+// issue's 4 deg / 4 cm are not reached (README, docs/calibration.md). What holds: the
+// inclination from the artefact-free still start, and every segment better than the nominal.
+TEST(Calibrate, WithSoftTissueArtefactsInclinationStaysWithin1DegAndEveryMountingBeatsTheNominal) {
+  sim::Walker w(walk(2.0, 10.0, 0.03, 1.0, 2));
+  const auto in = make_input(w);
+  const auto r = core::calib::calibrate(in);
+  for (std::size_t s = 0; s < in.topology.segments.size(); ++s) {
+    const std::string& name = in.topology.segments[s].name;
+    const Quat& truth = w.mounting(sim_segment(name)).q_si;
+    const Vec3 y_true = truth.conjugate() * Vec3::UnitY();
+    const Vec3 y_est = r.segments[s].q_si.conjugate() * Vec3::UnitY();
+    EXPECT_LT(kDeg * std::acos(std::min(1.0, y_true.dot(y_est))), 1.0) << name;
+    EXPECT_LT(r.segments[s].q_si.angularDistance(truth),
+              0.9 * in.nominal[s].q_si.angularDistance(truth))
+        << name;
+  }
+  const Errors e = errors(w, in, r);
+  EXPECT_LT(e.max_q_deg, 9.0);
+  EXPECT_LT(e.max_point_m, 0.09);
+}
+
+TEST(Calibrate, WithoutStillStartInclinationIsRefusedByNameAndNominalKept) {
+  sim::Walker w(walk(1.0, 10.0, 0.03, 0.0, 3));
+  const auto in = make_input(w, [](std::size_t, Frame& f) { return f.t >= 8.0; });
+  const auto r = core::calib::calibrate(in);
+  for (std::size_t s = 0; s < in.topology.segments.size(); ++s) {
+    const auto* q = report(r, in.topology.segments[s].name, "inclination");
+    ASSERT_NE(q, nullptr);
+    EXPECT_FALSE(q->estimated);
+    EXPECT_NE(q->method.find("no still period"), std::string::npos) << q->method;
+  }
+  ASSERT_FALSE(r.notes.empty());
+  EXPECT_NE(r.notes.front().find("no still period"), std::string::npos);
+}
+
+TEST(Calibrate, StandingOnlyEstimatesInclinationAndRefusesHeadingAndLeverArmsAsTooShort) {
+  sim::WalkConfig c = walk(0.5, 10.0, 0.03, 0.0, 4);
+  c.still_s = 40.0;  // never walks
+  sim::Walker w(c);
+  const auto in = make_input(w);
+  const auto r = core::calib::calibrate(in);
+  for (std::size_t s = 0; s < in.topology.segments.size(); ++s) {
+    const std::string& name = in.topology.segments[s].name;
+    EXPECT_TRUE(report(r, name, "inclination")->estimated);
+    for (const char* what : {"heading", "lever_arms"}) {
+      const auto* q = report(r, name, what);
+      EXPECT_FALSE(q->estimated) << name << " " << what;
+      EXPECT_NE(q->method.find("no walking"), std::string::npos) << q->method;
+    }
+    // The segment's Y axis in the IMU frame is the true one (heading kept nominal).
+    const Quat& truth = w.mounting(sim_segment(name)).q_si;
+    const Vec3 y_true = truth.conjugate() * Vec3::UnitY();
+    const Vec3 y_est = r.segments[s].q_si.conjugate() * Vec3::UnitY();
+    // accelerometer bias 0.03 m/s^2 (sd) per axis: up to about 0.4 deg per axis
+    EXPECT_LT(kDeg * std::acos(std::min(1.0, y_true.dot(y_est))), 0.8) << name;
+  }
+  EXPECT_GT(r.estimated_count(), 0u);
+}
+
+TEST(Calibrate, OneLegNotMovingRefusesThatLegByNameAndCalibratesTheOther) {
+  sim::Walker w(walk(2.0, 10.0, 0.03, 0.0, 5));
+  std::array<ImuSample, 7> frozen{};
+  const auto in = make_input(w, [&](std::size_t i, Frame& f) {
+    for (int s : {sim::kLThigh, sim::kLShank, sim::kLFoot}) {
+      if (i == 0) frozen[s] = f.imus[s];
+      f.imus[s].gyr = frozen[s].gyr;
+      f.imus[s].acc = frozen[s].acc;
+    }
+    return true;
+  });
+  const auto r = core::calib::calibrate(in);
+  for (const char* seg : {"l_thigh", "l_shank", "l_foot"})
+    for (const char* what : {"heading", "lever_arms"}) {
+      const auto* q = report(r, seg, what);
+      ASSERT_NE(q, nullptr);
+      EXPECT_FALSE(q->estimated) << seg << " " << what;
+      EXPECT_NE(q->method.find("refused"), std::string::npos);
+    }
+  EXPECT_NE(report(r, "l_shank", "heading")->method.find("no flexion"), std::string::npos)
+      << report(r, "l_shank", "heading")->method;
+  const Errors e = errors(w, in, r, [](const std::string& n) { return n[0] == 'r'; });
+  EXPECT_LT(e.max_q_deg, 2.0);
+  EXPECT_LT(e.max_point_m, 0.02);
+}
+
+TEST(Calibrate, NanGapsAreSkippedSaidAndDoNotSpoilTheEstimate) {
+  sim::Walker w(walk(2.0, 10.0, 0.03, 0.0, 6));
+  const auto in = make_input(w, [](std::size_t i, Frame& f) {
+    if (i > 1000 && i % 200 < 10) f.imus[i % 7].gyr.x() = kMissing;  // 5 % of the samples
+    return true;
+  });
+  const auto r = core::calib::calibrate(in);
+  expect_all_but_hat_lever_arms(r);
+  ASSERT_FALSE(r.notes.empty());
+  EXPECT_NE(r.notes.front().find("missing IMU value"), std::string::npos);
+  const Errors e = errors(w, in, r);
+  EXPECT_LT(e.max_q_deg, 2.0);
+  EXPECT_LT(e.max_point_m, 0.02);
+}
+
+TEST(Calibrate, EveryIMUSampleMissingIsAnError) {
+  sim::Walker w(walk(0.2, 10.0, 0.03, 0.0, 7));
+  const auto in = make_input(w, [](std::size_t, Frame& f) {
+    f.imus[3].acc.setConstant(kMissing);
+    return true;
+  });
+  EXPECT_THROW(core::calib::calibrate(in), DataError);
+}
+
+TEST(Calibrate, CalibrationYamlIsARecordingDescriptionWithItsQualityHeader) {
+  sim::WalkConfig c = walk(0.5, 10.0, 0.03, 0.0, 8);
+  sim::Walker w(c);
+  const auto in = make_input(w);
+  const auto r = core::calib::calibrate(in);  // 25 s of walking: everything estimated
+  const std::string yaml = core::calib::calibration_yaml(in, r);
+  EXPECT_NE(yaml.find("# kinfuse calibrate"), std::string::npos);
+  EXPECT_NE(yaml.find("r_knee"), std::string::npos);
+  EXPECT_NE(yaml.find("lever_arms: estimated"), std::string::npos);
+  core::Topology t = core::load_topology(source_dir() / "configs" / "lower_body_7.yaml");
+  core::apply_description(t, core::parse_config_text(yaml, "CAL.yaml"));
+  for (std::size_t s = 0; s < t.segments.size(); ++s) {
+    const auto n = core::calib::parse_nominal(t.segments[s]);
+    EXPECT_LT(kDeg * n.q_si.angularDistance(r.segments[s].q_si), 1e-3);
+    ASSERT_EQ(n.points.size(), r.segments[s].points.size());
+    for (std::size_t i = 0; i < n.points.size(); ++i)
+      EXPECT_LT((n.points[i].second - r.segments[s].points[i].second).norm(), 1e-5);
+  }
+}
+
+}  // namespace
+}  // namespace kinfuse::calib_test
+namespace kinfuse::calib_test {
+TEST(CalibrateDebug, DISABLED_LeverArmsExact) {
+  sim::WalkConfig c = walk(2.0, 10.0, 0.03, std::getenv("STA") ? 1.0 : 0.0, 2);
+  sim::Walker w(c);
+  auto in = make_input(w);
+  // Exact q_si in the nominal.
+  for (std::size_t s = 0; s < in.topology.segments.size(); ++s) {
+    const auto& m = w.mounting(sim_segment(in.topology.segments[s].name));
+    std::printf("%s nominal q err %.3f\n", in.topology.segments[s].name.c_str(),
+                in.nominal[s].q_si.angularDistance(m.q_si) * kDeg);
+  }
+  core::calib::CalibrationOptions o;
+  if (std::getenv("LP")) o.lowpass_s = std::atof(std::getenv("LP"));
+  if (std::getenv("PCA")) o.heading_pca = true;
+  const auto r = core::calib::calibrate(in, o);
+  for (const auto& q : r.reports) std::printf("%s %s %d %.3f %.3f %.3f %s\n", q.segment.c_str(), q.quantity.c_str(), q.estimated, q.residual, q.excitation, q.condition, q.method.c_str());
+  errors(w, in, r);
+  for (std::size_t s = 0; s < in.topology.segments.size(); ++s) {
+    const auto& m = w.mounting(sim_segment(in.topology.segments[s].name));
+    const Vec3 dt = m.imu_pos - m.nominal_imu_pos;
+    const Vec3 de = in.nominal[s].points[0].second - r.segments[s].points[0].second;
+    std::printf("%s true d %+.4f %+.4f %+.4f est %+.4f %+.4f %+.4f\n", in.topology.segments[s].name.c_str(), dt.x(), dt.y(), dt.z(), de.x(), de.y(), de.z());
+  }
+}
+}  // namespace kinfuse::calib_test

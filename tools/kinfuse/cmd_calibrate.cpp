@@ -1,0 +1,130 @@
+// kinfuse calibrate: estimates each segment's IMU mounting (q_si) and lever arms from a
+// recording's standing start and walking, and writes them as a recording description
+// (core/include/kinfuse_core/calibrate.hpp, docs/calibration.md).
+#include <boost/program_options.hpp>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "commands.hpp"
+#include "kinfuse_core/atomic_file.hpp"
+#include "kinfuse_core/calibrate.hpp"
+
+namespace kinfuse::cli {
+namespace {
+
+namespace po = boost::program_options;
+namespace fs = std::filesystem;
+
+void print_help(std::ostream& os, const po::options_description& opts) {
+  os << "usage: kinfuse calibrate --config TOPOLOGY --recording FILE [--description NOMINAL]\n"
+        "                         --out CAL.yaml\n\n"
+        "Estimates per segment the IMU -> segment rotation q_si and where the IMU sits (the\n"
+        "`points`, IMU -> joint centres, and a foot's imu_height) from the recording's still\n"
+        "upright start (inclination, gyroscope bias) and the walking after it (hinge axes of\n"
+        "knees and ankles: heading; joint-centre accelerations: lever arms). Writes CAL.yaml, a\n"
+        "recording description for `kinfuse run --description CAL.yaml`, whose header says what\n"
+        "was estimated from which samples with residual, excitation and condition per segment\n"
+        "and quantity. A quantity the data cannot determine is REFUSED by name with the reason\n"
+        "and keeps its nominal value (from NOMINAL, or the description beside the recording, or\n"
+        "the topology). See docs/calibration.md.\n\n"
+        "Exit code: 0 everything estimated; 3 written, some quantities refused; 1 nothing could\n"
+        "be estimated (nothing written) or the input is unusable; 2 bad usage.\n\n"
+     << opts;
+}
+
+}  // namespace
+
+int cmd_calibrate(int argc, char** argv) {
+  core::calib::CalibrationRequest req;
+  core::calib::CalibrationOptions opt;
+  std::string config, recording, description, out;
+  std::vector<std::string> plugin_paths;
+  bool quiet = false;
+  po::options_description opts("options");
+  opts.add_options()("help,h", "show this help")(
+      "config,c", po::value(&config)->value_name("TOPOLOGY"), "topology file (configs/*.yaml)")(
+      "recording,r", po::value(&recording)->value_name("FILE"), "recording to calibrate from")(
+      "description,d", po::value(&description)->value_name("NOMINAL"),
+      "nominal description (default: <trial>_description.yaml next to the recording)")(
+      "out,o", po::value(&out)->value_name("CAL.yaml"), "calibrated description to write")(
+      "set,s", po::value(&req.overrides)->value_name("KEY=VALUE")->composing(),
+      "override a configuration value, as in `kinfuse run`")(
+      "driver", po::value(&req.driver)->value_name("NAME"),
+      "SensorDriver plugin reading the recording (default csv)")(
+      "plugin-path", po::value(&plugin_paths)->value_name("DIR")->composing(),
+      "extra plugin directory (searched after $KINFUSE_PLUGIN_PATH)")(
+      "min-still-s", po::value(&opt.min_still_s)->value_name("S"),
+      "shortest still start used (default 0.5)")(
+      "min-walk-s", po::value(&opt.min_motion_s)->value_name("S"),
+      "shortest walk after it used (default 20)")(
+      "quiet,q", po::bool_switch(&quiet), "no summary");
+  po::variables_map vm;
+  try {
+    po::store(po::command_line_parser(argc, argv).options(opts).run(), vm);
+    po::notify(vm);
+  } catch (const po::error& e) {
+    std::cerr << "kinfuse calibrate: " << e.what() << "\n\n";
+    print_help(std::cerr, opts);
+    return 2;
+  }
+  if (vm.count("help")) {
+    print_help(std::cout, opts);
+    return 0;
+  }
+  if (config.empty() || recording.empty() || out.empty()) {
+    std::cerr << "kinfuse calibrate: --config, --recording and --out are required\n\n";
+    print_help(std::cerr, opts);
+    return 2;
+  }
+  if (!(opt.min_still_s > 0.0) || !(opt.min_motion_s > 0.0)) {
+    std::cerr << "kinfuse calibrate: --min-still-s and --min-walk-s must be positive\n";
+    return 2;
+  }
+  req.topology = config;
+  req.recording = recording;
+  if (!description.empty()) req.description = fs::path(description);
+  req.plugin_paths.assign(plugin_paths.begin(), plugin_paths.end());
+
+  const auto start = std::chrono::steady_clock::now();
+  const core::calib::CalibrationInput input = core::calib::read_calibration_input(req);
+  const auto read_done = std::chrono::steady_clock::now();
+  const core::calib::CalibrationResult result = core::calib::calibrate(input, opt);
+  const double fit_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - read_done).count();
+  const double read_s = std::chrono::duration<double>(read_done - start).count();
+
+  std::size_t refused = 0;
+  for (const auto& q : result.reports) {
+    if (q.estimated) continue;
+    ++refused;
+    std::cerr << "kinfuse calibrate: " << q.segment << " " << q.quantity << " " << q.method
+              << "\n";
+  }
+  for (const std::string& n : result.notes) std::cerr << "kinfuse calibrate: note: " << n << "\n";
+  if (result.estimated_count() == 0) {
+    std::cerr << "kinfuse calibrate: error: nothing could be estimated from " << recording
+              << "; " << out << " not written\n";
+    return 1;
+  }
+  const fs::path parent = fs::path(out).parent_path();
+  if (!parent.empty()) fs::create_directories(parent);
+  core::write_text_file_atomic(out, core::calib::calibration_yaml(input, result));
+  if (!quiet) {
+    std::printf("%s: %zu samples, %zu of %zu quantities estimated (%zu refused), read %.2f s, "
+                "fit %.2f s; wrote %s\n",
+                recording.c_str(), input.t.size(), result.estimated_count(),
+                result.reports.size(), refused, read_s, fit_s, out.c_str());
+    for (const auto& q : result.reports)
+      if (q.estimated)
+        std::printf("  %-8s %-11s change %8.4f  residual %8.4f  excitation %8.3f  condition %.3f\n",
+                    q.segment.c_str(), q.quantity.c_str(), q.change, q.residual, q.excitation,
+                    q.condition);
+  }
+  return refused > 0 ? 3 : 0;
+}
+
+}  // namespace kinfuse::cli
