@@ -3,7 +3,7 @@
 # errors, 3 cm lever-arm errors and soft-tissue artefacts, scored with `kinfuse compare`
 # (model_ekf, configs/lower_body_7.yaml) three ways: (a) the nominal description (uncalibrated),
 # (b) after `kinfuse calibrate` on the recording itself, (c) the exact description (ideal).
-# Usage: bench/calib/lab_conditions.sh [MINUTES] [OUT]   (after a release build)
+# Usage: [ERRS="simulate options"] bench/calib/lab_conditions.sh [MINUTES] [OUT]   (after a release build)
 set -euo pipefail
 MINUTES=${1:-3}
 OUT=${2:-out/lab_conditions}
@@ -11,7 +11,7 @@ ROOT=$(cd "$(dirname "$0")/../.." && pwd)
 KINFUSE=${KINFUSE:-$ROOT/build/release/bin/kinfuse}
 CONFIG=$ROOT/configs/lower_body_7.yaml
 mkdir -p "$OUT"/{nominal,calibrated,exact,cal}
-errs="--mount-error-deg 10 --lever-arm-error-cm 3 --soft-tissue"
+errs=${ERRS:-"--mount-error-deg 10 --lever-arm-error-cm 3 --soft-tissue"}
 for s in 1 2 3; do
   trial=lab_4kmh_s$s
   "$KINFUSE" simulate --condition treadmill --speed-kmh 4 --minutes "$MINUTES" --seed $s $errs \
@@ -19,7 +19,7 @@ for s in 1 2 3; do
   "$KINFUSE" simulate --condition treadmill --speed-kmh 4 --minutes "$MINUTES" --seed $s $errs \
     --exact-description --trial $trial --quiet --out "$OUT/exact"
   "$KINFUSE" calibrate --config "$CONFIG" --recording "$OUT/nominal/$trial.csv" \
-    --out "$OUT/cal/${trial}_cal.yaml" --quiet
+    --out "$OUT/cal/${trial}_cal.yaml" --quiet || [ $? -eq 3 ]  # 3: written, some refused
   ln -sf "../nominal/$trial.csv" "$OUT/calibrated/$trial.csv"
   cp "$OUT/cal/${trial}_cal.yaml" "$OUT/calibrated/${trial}_description.yaml"
 done

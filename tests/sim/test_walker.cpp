@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <iomanip>
 #include <numbers>
 #include <sstream>
 #include <string>
@@ -452,9 +453,82 @@ TEST(SimWalker, RecordingDescriptionNamesEverySegmentWithMountingAndJointPoints)
     EXPECT_NE(d.find(std::string("  ") + segment_name(s) + ":\n"), std::string::npos);
   EXPECT_NE(d.find("insole: r_insole"), std::string::npos);
   EXPECT_NE(d.find("origin: r_ankle"), std::string::npos);
-  EXPECT_NE(d.find("imu_height: 0.065"), std::string::npos);
+  EXPECT_NE(d.find("imu_height: 0.05"), std::string::npos);  // the nominal instep place
   EXPECT_NE(d.find("r_hip: ["), std::string::npos);
   EXPECT_NE(d.find("l_hip: ["), std::string::npos);
+}
+
+TEST(SimWalker, DefaultDescriptionHoldsNominalMountingAndExactDescriptionTheTruth) {
+  WalkConfig c = exact_config(1.0);
+  c.mount_error_rad = 10.0 / kDeg;
+  c.lever_arm_error_m = 0.03;
+  Walker nominal(c);
+  for (int s = 0; s < kSegmentCount; ++s) {
+    const Mounting& m = nominal.mounting(s);
+    EXPECT_NEAR(kDeg * m.q_si.angularDistance(Quat::Identity()), 10.0, 1e-9);  // exactly 10 deg
+    EXPECT_NEAR((m.imu_pos - m.nominal_imu_pos).norm(), 0.03, 1e-12);         // exactly 3 cm
+    for (int i = 0; i < m.point_count; ++i)
+      EXPECT_NEAR((m.points[i] - m.nominal_points[i]).norm(), 0.03, 1e-12);
+  }
+  const std::string d = nominal.description_yaml();
+  EXPECT_EQ(d.find("q_si: [1.000000, 0.000000, 0.000000, 0.000000]"), d.find("q_si: ["));
+  EXPECT_NE(d.find("NOMINAL"), std::string::npos);
+  c.exact_description = true;
+  Walker exact(c);
+  const std::string e = exact.description_yaml();
+  EXPECT_EQ(e.find("q_si: [1.000000, 0.000000, 0.000000, 0.000000]"), std::string::npos);
+  EXPECT_NE(e.find("TRUE"), std::string::npos);
+  const Quat& q = exact.mounting(kRFoot).q_si;
+  std::ostringstream want;
+  want << std::setprecision(6) << std::fixed << "q_si: [" << q.w() << ", " << q.x() << ", " << q.y()
+       << ", " << q.z() << "]";
+  EXPECT_NE(e.find(want.str()), std::string::npos) << want.str();
+}
+
+TEST(SimWalker, WithSoftTissueTheNoiselessImuStillMeasuresItsOwnMotionExactly) {
+  // The skin-borne IMU moves relative to the bone; its signals must stay the exact derivatives
+  // of its own pose: accelerometer = d2/dt2 of the IMU position minus g in the IMU frame, and
+  // the IMU pose moves off the bone's by millimetres and degrees while walking (not standing).
+  const double rate = 1000.0, h = 1.0 / rate;
+  WalkConfig c = exact_config(8.0, rate);
+  c.soft_tissue = 1.0;
+  Walker w(c);
+  Frame f;
+  f.resize_for(w.layout());
+  std::vector<std::array<Vec3, kSegmentCount>> pos, acc;
+  std::vector<std::array<Quat, kSegmentCount>> q;
+  double max_shift = 0.0, max_angle = 0.0, still_shift = 0.0;
+  while (w.next(f)) {
+    pos.push_back(w.truth().imu_pos);
+    q.push_back(w.truth().imu_q);
+    std::array<Vec3, kSegmentCount> a;
+    for (int s = 0; s < kSegmentCount; ++s) {
+      a[s] = f.imus[s].acc;
+      if (w.truth().t < 3.0) still_shift = std::max(still_shift, w.truth().sta_shift[s].norm());
+      max_shift = std::max(max_shift, w.truth().sta_shift[s].norm());
+      max_angle = std::max(max_angle, w.truth().sta_angle[s]);
+    }
+    acc.push_back(a);
+  }
+  std::vector<double> mismatch;
+  for (std::size_t k = 2; k + 2 < pos.size(); ++k)
+    for (int s = 0; s < kSegmentCount; ++s) {
+      const Vec3 a_world = (-pos[k + 2][s] + 16.0 * pos[k + 1][s] - 30.0 * pos[k][s] +
+                            16.0 * pos[k - 1][s] - pos[k - 2][s]) /
+                           (12.0 * h * h);
+      mismatch.push_back((rotate_inverse(q[k][s], a_world - gravity_earth()) - acc[k][s]).norm());
+    }
+  std::sort(mismatch.begin(), mismatch.end());
+  // The wobble's C2 onset (quintic smooth step over 12 ms) has a step in the jerk, which a
+  // fourth-order difference at 1 kHz resolves only to about h * (jerk step) at the few samples
+  // whose stencil straddles it; everywhere else the jets are exact to the difference's error.
+  EXPECT_LT(mismatch[mismatch.size() * 995 / 1000], 5e-3);
+  EXPECT_LT(mismatch.back(), 6.0);
+  EXPECT_EQ(still_shift, 0.0);
+  EXPECT_GT(max_shift, 0.005);  // millimetres to a centimetre on the thigh
+  EXPECT_LT(max_shift, 0.03);
+  EXPECT_GT(kDeg * max_angle, 1.0);  // a few degrees
+  EXPECT_LT(kDeg * max_angle, 8.0);
 }
 
 }  // namespace
