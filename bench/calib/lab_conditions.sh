@@ -19,7 +19,7 @@ for s in 1 2 3; do
   "$KINFUSE" simulate --condition treadmill --speed-kmh 4 --minutes "$MINUTES" --seed $s $errs \
     --exact-description --trial $trial --quiet --out "$OUT/exact"
   "$KINFUSE" calibrate --config "$CONFIG" --recording "$OUT/nominal/$trial.csv" \
-    --out "$OUT/cal/${trial}_cal.yaml" --quiet || [ $? -eq 3 ]  # 3: written, some refused
+    --out "$OUT/cal/${trial}_cal.yaml" --quiet
   ln -sf "../nominal/$trial.csv" "$OUT/calibrated/$trial.csv"
   cp "$OUT/cal/${trial}_cal.yaml" "$OUT/calibrated/${trial}_description.yaml"
 done

@@ -38,11 +38,11 @@ endif()
 if(NOT last_out MATCHES "error")
   message(FATAL_ERROR "no error message for the wrong topology")
 endif()
-# Standing only: nothing but inclinations can be estimated (exit 3, refusals named).
+# Standing only: nothing but inclinations can be estimated (written, refusals named).
 run_cmd(0 ${KINFUSE} simulate --minutes 0.3 --seed 2 --set still_s=30 --trial stand --quiet
         --out ${WORK})
-run_cmd(3 ${KINFUSE} calibrate --config ${SOURCE}/configs/lower_body_7.yaml
+run_cmd(0 ${KINFUSE} calibrate --config ${SOURCE}/configs/lower_body_7.yaml
         --recording ${WORK}/stand.csv --out ${WORK}/cal/stand.yaml)
-if(NOT last_out MATCHES "r_knee|too short")
+if(NOT last_out MATCHES "r_shank heading refused: (no walking|too short)")
   message(FATAL_ERROR "the standing-only refusals are not named")
 endif()

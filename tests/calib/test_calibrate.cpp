@@ -4,7 +4,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstdlib>
 #include <numbers>
 #include <string>
 
@@ -212,29 +211,4 @@ TEST(Calibrate, CalibrationYamlIsARecordingDescriptionWithItsQualityHeader) {
 }
 
 }  // namespace
-}  // namespace kinfuse::calib_test
-namespace kinfuse::calib_test {
-TEST(CalibrateDebug, DISABLED_LeverArmsExact) {
-  sim::WalkConfig c = walk(2.0, 10.0, 0.03, std::getenv("STA") ? 1.0 : 0.0, 2);
-  sim::Walker w(c);
-  auto in = make_input(w);
-  // Exact q_si in the nominal.
-  for (std::size_t s = 0; s < in.topology.segments.size(); ++s) {
-    const auto& m = w.mounting(sim_segment(in.topology.segments[s].name));
-    std::printf("%s nominal q err %.3f\n", in.topology.segments[s].name.c_str(),
-                in.nominal[s].q_si.angularDistance(m.q_si) * kDeg);
-  }
-  core::calib::CalibrationOptions o;
-  if (std::getenv("LP")) o.lowpass_s = std::atof(std::getenv("LP"));
-  if (std::getenv("PCA")) o.heading_pca = true;
-  const auto r = core::calib::calibrate(in, o);
-  for (const auto& q : r.reports) std::printf("%s %s %d %.3f %.3f %.3f %s\n", q.segment.c_str(), q.quantity.c_str(), q.estimated, q.residual, q.excitation, q.condition, q.method.c_str());
-  errors(w, in, r);
-  for (std::size_t s = 0; s < in.topology.segments.size(); ++s) {
-    const auto& m = w.mounting(sim_segment(in.topology.segments[s].name));
-    const Vec3 dt = m.imu_pos - m.nominal_imu_pos;
-    const Vec3 de = in.nominal[s].points[0].second - r.segments[s].points[0].second;
-    std::printf("%s true d %+.4f %+.4f %+.4f est %+.4f %+.4f %+.4f\n", in.topology.segments[s].name.c_str(), dt.x(), dt.y(), dt.z(), de.x(), de.y(), de.z());
-  }
-}
 }  // namespace kinfuse::calib_test

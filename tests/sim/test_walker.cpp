@@ -466,7 +466,7 @@ TEST(SimWalker, DefaultDescriptionHoldsNominalMountingAndExactDescriptionTheTrut
   for (int s = 0; s < kSegmentCount; ++s) {
     const Mounting& m = nominal.mounting(s);
     EXPECT_NEAR(kDeg * m.q_si.angularDistance(Quat::Identity()), 10.0, 1e-9);  // exactly 10 deg
-    EXPECT_NEAR((m.imu_pos - m.nominal_imu_pos).norm(), 0.03, 1e-12);         // exactly 3 cm
+    EXPECT_NEAR((m.imu_pos - m.nominal_imu_pos).norm(), 0.03, 1e-12);          // exactly 3 cm
     for (int i = 0; i < m.point_count; ++i)
       EXPECT_NEAR((m.points[i] - m.nominal_points[i]).norm(), 0.03, 1e-12);
   }
@@ -497,9 +497,11 @@ TEST(SimWalker, WithSoftTissueTheNoiselessImuStillMeasuresItsOwnMotionExactly) {
   f.resize_for(w.layout());
   std::vector<std::array<Vec3, kSegmentCount>> pos, acc;
   std::vector<std::array<Quat, kSegmentCount>> q;
+  std::vector<double> phase;
   double max_shift = 0.0, max_angle = 0.0, still_shift = 0.0;
   while (w.next(f)) {
     pos.push_back(w.truth().imu_pos);
+    phase.push_back(w.truth().phase);
     q.push_back(w.truth().imu_q);
     std::array<Vec3, kSegmentCount> a;
     for (int s = 0; s < kSegmentCount; ++s) {
@@ -511,19 +513,21 @@ TEST(SimWalker, WithSoftTissueTheNoiselessImuStillMeasuresItsOwnMotionExactly) {
     acc.push_back(a);
   }
   std::vector<double> mismatch;
-  for (std::size_t k = 2; k + 2 < pos.size(); ++k)
+  for (std::size_t k = 2; k + 2 < pos.size(); ++k) {
+    // The wobble's C2 onset (quintic smooth step over the first 12 ms after each heel strike,
+    // at phase n/2) has a step in the jerk, which a fourth-order difference at 1 kHz resolves
+    // only to about h * (jerk step): those 0.02 cycles (24 ms) after a strike are left out.
+    const double u = 2.0 * phase[k];
+    if (u - std::floor(u) < 0.04 || u - std::floor(u) > 0.98) continue;  // stencil before, too
     for (int s = 0; s < kSegmentCount; ++s) {
       const Vec3 a_world = (-pos[k + 2][s] + 16.0 * pos[k + 1][s] - 30.0 * pos[k][s] +
                             16.0 * pos[k - 1][s] - pos[k - 2][s]) /
                            (12.0 * h * h);
       mismatch.push_back((rotate_inverse(q[k][s], a_world - gravity_earth()) - acc[k][s]).norm());
     }
-  std::sort(mismatch.begin(), mismatch.end());
-  // The wobble's C2 onset (quintic smooth step over 12 ms) has a step in the jerk, which a
-  // fourth-order difference at 1 kHz resolves only to about h * (jerk step) at the few samples
-  // whose stencil straddles it; everywhere else the jets are exact to the difference's error.
-  EXPECT_LT(mismatch[mismatch.size() * 995 / 1000], 5e-3);
-  EXPECT_LT(mismatch.back(), 6.0);
+  }
+  ASSERT_GT(mismatch.size(), 7u * 3500u);  // the still start (phase 0) is left out too
+  EXPECT_LT(*std::max_element(mismatch.begin(), mismatch.end()), 5e-3);
   EXPECT_EQ(still_shift, 0.0);
   EXPECT_GT(max_shift, 0.005);  // millimetres to a centimetre on the thigh
   EXPECT_LT(max_shift, 0.03);

@@ -31,8 +31,8 @@ void print_help(std::ostream& os, const po::options_description& opts) {
         "and quantity. A quantity the data cannot determine is REFUSED by name with the reason\n"
         "and keeps its nominal value (from NOMINAL, or the description beside the recording, or\n"
         "the topology). See docs/calibration.md.\n\n"
-        "Exit code: 0 everything estimated; 3 written, some quantities refused; 1 nothing could\n"
-        "be estimated (nothing written) or the input is unusable; 2 bad usage.\n\n"
+        "Exit code: 0 written (refusals, if any, named on stderr and in the header); 1 nothing\n"
+        "could be estimated (nothing written) or the input is unusable; 2 bad usage.\n\n"
      << opts;
 }
 
@@ -60,8 +60,7 @@ int cmd_calibrate(int argc, char** argv) {
       "min-still-s", po::value(&opt.min_still_s)->value_name("S"),
       "shortest still start used (default 0.5)")(
       "min-walk-s", po::value(&opt.min_motion_s)->value_name("S"),
-      "shortest walk after it used (default 20)")(
-      "quiet,q", po::bool_switch(&quiet), "no summary");
+      "shortest walk after it used (default 20)")("quiet,q", po::bool_switch(&quiet), "no summary");
   po::variables_map vm;
   try {
     po::store(po::command_line_parser(argc, argv).options(opts).run(), vm);
@@ -101,30 +100,30 @@ int cmd_calibrate(int argc, char** argv) {
   for (const auto& q : result.reports) {
     if (q.estimated) continue;
     ++refused;
-    std::cerr << "kinfuse calibrate: " << q.segment << " " << q.quantity << " " << q.method
-              << "\n";
+    std::cerr << "kinfuse calibrate: " << q.segment << " " << q.quantity << " " << q.method << "\n";
   }
   for (const std::string& n : result.notes) std::cerr << "kinfuse calibrate: note: " << n << "\n";
   if (result.estimated_count() == 0) {
-    std::cerr << "kinfuse calibrate: error: nothing could be estimated from " << recording
-              << "; " << out << " not written\n";
+    std::cerr << "kinfuse calibrate: error: nothing could be estimated from " << recording << "; "
+              << out << " not written\n";
     return 1;
   }
   const fs::path parent = fs::path(out).parent_path();
   if (!parent.empty()) fs::create_directories(parent);
   core::write_text_file_atomic(out, core::calib::calibration_yaml(input, result));
   if (!quiet) {
-    std::printf("%s: %zu samples, %zu of %zu quantities estimated (%zu refused), read %.2f s, "
-                "fit %.2f s; wrote %s\n",
-                recording.c_str(), input.t.size(), result.estimated_count(),
-                result.reports.size(), refused, read_s, fit_s, out.c_str());
+    std::printf(
+        "%s: %zu samples, %zu of %zu quantities estimated (%zu refused), read %.2f s, "
+        "fit %.2f s; wrote %s\n",
+        recording.c_str(), input.t.size(), result.estimated_count(), result.reports.size(), refused,
+        read_s, fit_s, out.c_str());
     for (const auto& q : result.reports)
       if (q.estimated)
         std::printf("  %-8s %-11s change %8.4f  residual %8.4f  excitation %8.3f  condition %.3f\n",
                     q.segment.c_str(), q.quantity.c_str(), q.change, q.residual, q.excitation,
                     q.condition);
   }
-  return refused > 0 ? 3 : 0;
+  return 0;
 }
 
 }  // namespace kinfuse::cli

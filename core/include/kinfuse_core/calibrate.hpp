@@ -44,22 +44,22 @@ struct CalibrationRequest {
 
 /// The nominal segment model geometry the calibration starts from (from model_params).
 struct NominalSegment {
-  Quat q_si = Quat::Identity();                        ///< IMU -> segment
-  std::vector<std::pair<std::string, Vec3>> points;    ///< IMU -> point, segment frame, m
-  double imu_height = kMissing;                        ///< foot: IMU above the sole, m (NaN: none)
-  std::string origin;                                  ///< foot: the point at the frame origin
-  std::string where;                                   ///< where the segment was configured
+  Quat q_si = Quat::Identity();                      ///< IMU -> segment
+  std::vector<std::pair<std::string, Vec3>> points;  ///< IMU -> point, segment frame, m
+  double imu_height = kMissing;                      ///< foot: IMU above the sole, m (NaN: none)
+  std::string origin;                                ///< foot: the point at the frame origin
+  std::string where;                                 ///< where the segment was configured
 };
 
 /// A recording read into memory for calibration: per topology segment its IMU samples.
 struct CalibrationInput {
-  Topology topology;                             ///< assembled (nominal) topology
-  std::vector<NominalSegment> nominal;           ///< per topology segment
-  std::vector<double> t;                         ///< sample times, s
-  std::vector<std::vector<Vec3>> gyr, acc;       ///< [segment][sample], IMU frame; NaN = missing
-  std::vector<std::vector<Vec3>> mag;            ///< the same for the magnetometer (may be NaN)
-  std::string recording;                         ///< its name, for messages and the header
-  std::string description_text;                  ///< the driver's description (kept in header)
+  Topology topology;                        ///< assembled (nominal) topology
+  std::vector<NominalSegment> nominal;      ///< per topology segment
+  std::vector<double> t;                    ///< sample times, s
+  std::vector<std::vector<Vec3>> gyr, acc;  ///< [segment][sample], IMU frame; NaN = missing
+  std::vector<std::vector<Vec3>> mag;       ///< the same for the magnetometer (may be NaN)
+  std::string recording;                    ///< its name, for messages and the header
+  std::string description_text;             ///< the driver's description (kept in header)
 };
 
 /// Reads a recording for calibration through the loader, the driver and assemble_topology() —
@@ -72,24 +72,24 @@ NominalSegment parse_nominal(const SegmentSpec& segment);
 
 /// Thresholds of the method (SI units).
 struct CalibrationOptions {
-  double still_gyr = 0.12;       ///< rad/s: |w - mean| below this on every IMU while still
-  double still_acc = 0.35;       ///< m/s^2: |a - mean| below this while still
-  double min_still_s = 0.5;      ///< shortest usable still period
-  double max_still_s = 10.0;     ///< at most this much of the start is averaged
-  double min_motion_s = 20.0;    ///< shortest usable walking part
-  double min_flexion_rms = 0.6;  ///< rad/s: rms relative rate about a hinge axis to use it
-  double max_hinge_residual = 0.35;  ///< hinge fit rms / rms relative rate above: not a hinge
-  double max_lever_shift = 0.10;     ///< m: an IMU estimated farther from its nominal place is
-                                     ///< refused (data inconsistent with the nominal geometry)
+  double still_gyr = 0.12;            ///< rad/s: |w - mean| below this on every IMU while still
+  double still_acc = 0.35;            ///< m/s^2: |a - mean| below this while still
+  double min_still_s = 0.5;           ///< shortest usable still period
+  double max_still_s = 10.0;          ///< at most this much of the start is averaged
+  double min_motion_s = 20.0;         ///< shortest usable walking part
+  double min_flexion_rms = 0.6;       ///< rad/s: rms relative rate about a hinge axis to use it
+  double max_hinge_residual = 0.35;   ///< hinge fit rms / rms relative rate above: not a hinge
+  double max_lever_shift = 0.10;      ///< m: an IMU estimated farther from its nominal place is
+                                      ///< refused (data inconsistent with the nominal geometry)
   double min_lever_excitation = 2.0;  ///< 1/s^2: rms change of the joint-acceleration residual
                                       ///< per m of IMU displacement in the segment's weakest
                                       ///< direction, below which its lever arms are refused
-  double max_lever_sd = 0.01;  ///< m: predicted sd of the IMU place in its weakest direction
-                               ///< (residual rms / sqrt(smallest eigenvalue)) above: refused
-  double lowpass_s = 0.08;  ///< width of the centred box filter (applied twice) on the angular
-                           ///< rates of the hinge fits, s (0: none). The lever-arm fit uses the
-                           ///< raw signals: filtering vectors in two frames that rotate against
-                           ///< each other would bias it.
+  double max_lever_sd = 0.01;         ///< m: predicted sd of the IMU place in its weakest direction
+                                      ///< (residual rms / sqrt(smallest eigenvalue)) above: refused
+  double lowpass_s = 0.08;   ///< width of the centred box filter (applied twice) on the angular
+                             ///< rates of the hinge fits, s (0: none). The lever-arm fit uses the
+                             ///< raw signals: filtering vectors in two frames that rotate against
+                             ///< each other would bias it.
   bool heading_pca = false;  ///< true: a hinge segment's Z is the principal axis of its own
                              ///< angular rate (normal to Y) instead of the hinge fit
   double max_mag_spread_deg = 8.0;  ///< spread (median absolute deviation) of the standing
@@ -99,10 +99,10 @@ struct CalibrationOptions {
 /// One estimated (or refused) quantity of one segment.
 struct QuantityReport {
   std::string segment;
-  std::string quantity;      ///< "inclination", "heading", "lever_arms"
-  bool estimated = false;    ///< false: refused, the nominal value is kept
-  std::string method;        ///< how it was estimated (or why refused)
-  double change = kMissing;  ///< deg (rotations) or m (lever arms) away from the nominal
+  std::string quantity;          ///< "inclination", "heading", "lever_arms"
+  bool estimated = false;        ///< false: refused, the nominal value is kept
+  std::string method;            ///< how it was estimated (or why refused)
+  double change = kMissing;      ///< deg (rotations) or m (lever arms) away from the nominal
   double residual = kMissing;    ///< fit residual (rms, in the unit of the fit)
   double excitation = kMissing;  ///< rms of the exciting signal (rad/s or m/s^2)
   double condition = kMissing;   ///< smallest / largest singular value of the fit, 0..1
@@ -111,9 +111,9 @@ struct QuantityReport {
 
 /// The result: the calibrated geometry per topology segment, and the report.
 struct CalibrationResult {
-  std::vector<NominalSegment> segments;  ///< calibrated (refused parts keep nominal values)
-  std::vector<QuantityReport> reports;   ///< one per segment and quantity
-  std::size_t still_begin = 0, still_end = 0;  ///< still period [begin, end) in samples
+  std::vector<NominalSegment> segments;          ///< calibrated (refused parts keep nominal values)
+  std::vector<QuantityReport> reports;           ///< one per segment and quantity
+  std::size_t still_begin = 0, still_end = 0;    ///< still period [begin, end) in samples
   std::size_t motion_begin = 0, motion_end = 0;  ///< the part used for heading / lever arms
   std::vector<std::string> notes;  ///< general findings (no still period, NaN samples, ...)
   /// Number of quantities estimated (0: nothing could be estimated).

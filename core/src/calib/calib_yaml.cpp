@@ -46,9 +46,9 @@ std::string calibration_yaml(const CalibrationInput& in, const CalibrationResult
   os << "# topology " << in.topology.name << " (" << in.topology.where << "), " << in.t.size()
      << " samples, " << num(in.t.back() - in.t.front(), 2) << " s\n";
   os << "# still period (inclination, gyroscope bias): samples "
-     << (r.still_end > r.still_begin ? std::to_string(r.still_begin) + "-" +
-                                           std::to_string(r.still_end - 1)
-                                     : std::string("none"))
+     << (r.still_end > r.still_begin
+             ? std::to_string(r.still_begin) + "-" + std::to_string(r.still_end - 1)
+             : std::string("none"))
      << "; motion (heading, lever arms): samples " << r.motion_begin << "-"
      << (r.motion_end > 0 ? r.motion_end - 1 : 0) << "\n";
   for (const std::string& n : r.notes) os << "# note: " << n << "\n";

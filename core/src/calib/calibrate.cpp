@@ -117,7 +117,8 @@ std::vector<Vec3> smooth(const std::vector<Vec3>& x, const std::vector<char>& va
     std::vector<Vec3> cs(static_cast<std::size_t>(n) + 1, Vec3::Zero());
     std::vector<std::ptrdiff_t> cn(static_cast<std::size_t>(n) + 1, 0);
     for (std::ptrdiff_t i = 0; i < n; ++i) {
-      const bool ok = valid[static_cast<std::size_t>(i)] && src[static_cast<std::size_t>(i)].allFinite();
+      const bool ok =
+          valid[static_cast<std::size_t>(i)] && src[static_cast<std::size_t>(i)].allFinite();
       cs[i + 1] = cs[i] + (ok ? src[static_cast<std::size_t>(i)] : Vec3::Zero());
       cn[i + 1] = cn[i] + (ok ? 1 : 0);
     }
@@ -214,7 +215,8 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
       if (!valid[i]) continue;
       bool quiet = true;
       for (std::size_t s = 0; s < ns && quiet; ++s)
-        quiet = in.gyr[s][i].norm() < opt.still_gyr && (in.acc[s][i] - a_ref[s]).norm() < opt.still_acc;
+        quiet =
+            in.gyr[s][i].norm() < opt.still_gyr && (in.acc[s][i] - a_ref[s]).norm() < opt.still_acc;
       if (!quiet) break;
       still_end = i + 1;
     }
@@ -270,8 +272,7 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
   std::vector<std::size_t> motion;
   for (std::size_t i = res.motion_begin + 1; i + 1 < N; ++i)
     if (valid[i] && valid[i - 1] && valid[i + 1]) motion.push_back(i);
-  const double motion_s =
-      res.motion_begin < N ? in.t.back() - in.t[res.motion_begin] : 0.0;
+  const double motion_s = res.motion_begin < N ? in.t.back() - in.t[res.motion_begin] : 0.0;
   const bool long_enough = motion_s >= opt.min_motion_s;
   if (!long_enough)
     res.notes.push_back("only " + std::to_string(motion_s) + " s after the still period (" +
@@ -320,8 +321,9 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
   bool walking = false;
   for (std::size_t s = 0; s < ns; ++s) walking = walking || w_rms[s] >= 0.3;
   if (long_enough && !walking)
-    res.notes.push_back("no walking after the still period (rms angular rate below 0.3 rad/s on "
-                        "every IMU: standing only)");
+    res.notes.push_back(
+        "no walking after the still period (rms angular rate below 0.3 rad/s on "
+        "every IMU: standing only)");
   // Hinge axes per joint.
   struct AxisVote {
     Vec3 axis;
@@ -352,7 +354,8 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
     }
     const Vec3 zp = in.nominal[p].q_si.toRotationMatrix().transpose() * Vec3::UnitZ();
     const Vec3 zd = in.nominal[d].q_si.toRotationMatrix().transpose() * Vec3::UnitZ();
-    HingeFit f = fit_hinge(wf[p], wf[d], motion, zp - zp.dot(up[p]) * up[p], zd - zd.dot(up[d]) * up[d]);
+    HingeFit f =
+        fit_hinge(wf[p], wf[d], motion, zp - zp.dot(up[p]) * up[p], zd - zd.dot(up[d]) * up[d]);
     fits[j] = f;
     if (!f.ok) continue;
     const double ratio = f.residual / f.flexion;
@@ -376,8 +379,7 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
         continue;
       }
       const double weight = f.flexion / std::max(f.residual, 1e-3);
-      if (kinds[j] == JointKind::kBall ||
-          (kinds[j] == JointKind::kUnknown && !hinge_like))
+      if (kinds[j] == JointKind::kBall || (kinds[j] == JointKind::kUnknown && !hinge_like))
         ball_votes[seg].push_back({axis, weight, joints[j].name, &fits[j]});
       else
         hinge_votes[seg].push_back({axis, weight, joints[j].name, &fits[j]});
@@ -391,8 +393,9 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
   for (std::size_t s = 0; s < ns; ++s) {
     const std::string& name = in.topology.segments[s].name;
     const Mat3 Rn = in.nominal[s].q_si.toRotationMatrix();
-    QuantityReport inc{name, "inclination", have_still, "", kMissing, kMissing, kMissing, kMissing,
-                       range_text(res.still_begin, res.still_end)};
+    QuantityReport inc{name,     "inclination", have_still,
+                       "",       kMissing,      kMissing,
+                       kMissing, kMissing,      range_text(res.still_begin, res.still_end)};
     if (have_still) {
       inc.method = "mean specific force of the still period = segment Y (upright stance)";
       inc.residual = up_spread[s];
@@ -401,7 +404,8 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
         if (valid[i]) mean += in.acc[s][i];
       inc.excitation = (mean / static_cast<double>(still_end - i0)).norm();
       inc.condition = 1.0;
-      inc.change = kRad2Deg * std::acos(std::clamp(up[s].dot(Rn.transpose() * Vec3::UnitY()), -1.0, 1.0));
+      inc.change =
+          kRad2Deg * std::acos(std::clamp(up[s].dot(Rn.transpose() * Vec3::UnitY()), -1.0, 1.0));
     } else {
       inc.method = "refused: no still period at the start (" + std::to_string(still_s) +
                    " s quiet, " + std::to_string(opt.min_still_s) +
@@ -409,8 +413,9 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
       inc.samples = "none";
     }
     const auto& votes = !hinge_votes[s].empty() ? hinge_votes[s] : ball_votes[s];
-    QuantityReport head{name, "heading", false, "", kMissing, kMissing, kMissing, kMissing,
-                        range_text(res.motion_begin, res.motion_end)};
+    QuantityReport head{name,     "heading", false,
+                        "",       kMissing,  kMissing,
+                        kMissing, kMissing,  range_text(res.motion_begin, res.motion_end)};
     Vec3 z = Rn.transpose() * Vec3::UnitZ();
     if (opt.heading_pca && !hinge_votes[s].empty()) {
       // Principal axis of the segment's own angular rate, normal to Y.
@@ -451,11 +456,13 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
         head.condition = cond;
       }
     } else if (!long_enough) {
-      head.method = "refused: too short (" + std::to_string(motion_s) + " s of motion after the still period, " +
-                    std::to_string(opt.min_motion_s) + " s needed); nominal heading kept";
+      head.method = "refused: too short (" + std::to_string(motion_s) +
+                    " s of motion after the still period, " + std::to_string(opt.min_motion_s) +
+                    " s needed); nominal heading kept";
       head.samples = "none";
     } else if (!walking) {
-      head.method = "refused: no walking after the still period (standing only); nominal heading kept";
+      head.method =
+          "refused: no walking after the still period (standing only); nominal heading kept";
       head.samples = "none";
     } else {
       head.method = "refused: " +
@@ -482,7 +489,8 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
   std::vector<char> has_hinge(ns, 0);
   for (std::size_t j = 0; j < joints.size(); ++j)
     if (kinds[j] == JointKind::kHinge) {
-      const int p = in.topology.find_segment(joints[j].proximal), d = in.topology.find_segment(joints[j].distal);
+      const int p = in.topology.find_segment(joints[j].proximal),
+                d = in.topology.find_segment(joints[j].distal);
       if (p >= 0) has_hinge[p] = 1;
       if (d >= 0) has_hinge[d] = 1;
     }
@@ -496,7 +504,8 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
     }
     if (phi.size() >= 2) {
       // Circular median: unwrap around the first value.
-      for (double& p : phi) p = phi.front() + std::remainder(p - phi.front(), 2.0 * std::numbers::pi);
+      for (double& p : phi)
+        p = phi.front() + std::remainder(p - phi.front(), 2.0 * std::numbers::pi);
       std::vector<double> sorted = phi;
       std::sort(sorted.begin(), sorted.end());
       const double med = sorted[sorted.size() / 2];
@@ -508,9 +517,11 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
         if (has_hinge[s] || !finite(mag[s])) continue;
         QuantityReport& head = res.reports[head_report[s]];
         if (mad > opt.max_mag_spread_deg) {
-          res.notes.push_back("standing magnetic headings of the hinge-calibrated segments spread "
-                              "by " + std::to_string(mad) + " deg (inhomogeneous field): not used for " +
-                              in.topology.segments[s].name);
+          res.notes.push_back(
+              "standing magnetic headings of the hinge-calibrated segments spread "
+              "by " +
+              std::to_string(mad) + " deg (inhomogeneous field): not used for " +
+              in.topology.segments[s].name);
           continue;
         }
         const Vec3 hz = mag[s] - mag[s].dot(up[s]) * up[s];
@@ -622,10 +633,12 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
   }
   for (std::size_t s = 0; s < ns; ++s) {
     const std::string& name = in.topology.segments[s].name;
-    QuantityReport lev{name, "lever_arms", false, "", kMissing, kMissing, kMissing, kMissing,
-                       range_text(res.motion_begin, res.motion_end)};
+    QuantityReport lev{name,     "lever_arms", false,
+                       "",       kMissing,     kMissing,
+                       kMissing, kMissing,     range_text(res.motion_begin, res.motion_end)};
     bool in_joint = false;
-    for (std::size_t k = 0; k < nj; ++k) in_joint = in_joint || jp_idx[k] == static_cast<int>(s) || jd_idx[k] == static_cast<int>(s);
+    for (std::size_t k = 0; k < nj; ++k)
+      in_joint = in_joint || jp_idx[k] == static_cast<int>(s) || jd_idx[k] == static_cast<int>(s);
     const Eigen::Matrix3d Hs = Hdata.block<3, 3>(3 * s, 3 * s);
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(Hs);
     const double lmin = std::max(0.0, es.eigenvalues().minCoeff());
@@ -633,11 +646,13 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
     const double excitation = lever_use.empty() ? 0.0 : std::sqrt(lmin / lever_use.size());
     const Vec3 d = delta.segment<3>(3 * s);
     if (long_enough && !walking) {
-      lev.method = "refused: no walking after the still period (standing only); nominal lever arms kept";
+      lev.method =
+          "refused: no walking after the still period (standing only); nominal lever arms kept";
       lev.samples = "none";
     } else if (!in_joint && long_enough) {
-      lev.method = "refused: no joint centre shared with a segment while both move (a segment "
-                   "at rest, one leg not moving, or no joint in the topology); nominal kept";
+      lev.method =
+          "refused: no joint centre shared with a segment while both move (a segment "
+          "at rest, one leg not moving, or no joint in the topology); nominal kept";
       lev.samples = "none";
     } else if (!long_enough || lever_use.empty()) {
       lev.method = "refused: too short (" + std::to_string(motion_s) +
@@ -646,9 +661,10 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
     } else if (excitation < opt.min_lever_excitation) {
       std::ostringstream m;
       m.precision(3);
-      m << "refused: too little motion to place the IMU (weakest direction excited "
-        << excitation << " 1/s^2, " << opt.min_lever_excitation
-        << " needed: the segment rotates too little, e.g. the pelvis in walking, or does not move); "
+      m << "refused: too little motion to place the IMU (weakest direction excited " << excitation
+        << " 1/s^2, " << opt.min_lever_excitation
+        << " needed: the segment rotates too little, e.g. the pelvis in walking, or does not "
+           "move); "
            "nominal lever arms kept";
       lev.method = m.str();
       lev.excitation = excitation;
@@ -668,8 +684,9 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
       lev.excitation = excitation;
     } else {
       lev.estimated = true;
-      lev.method = "joint-centre accelerations of both segments agree (Seel 2012), Gauss-Newton "
-                   "over all joints, IMU displacement from its nominal place";
+      lev.method =
+          "joint-centre accelerations of both segments agree (Seel 2012), Gauss-Newton "
+          "over all joints, IMU displacement from its nominal place";
       lev.change = d.norm();
       lev.residual = seg_res[s];
       lev.excitation = excitation;

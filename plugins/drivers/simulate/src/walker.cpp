@@ -168,7 +168,8 @@ Walker::Walker(const WalkConfig& config)
   };
   for (int s = 0; s < kSegmentCount; ++s) {
     mount_[s].imu_pos = mount_[s].nominal_imu_pos;
-    if (cfg_.lever_arm_error_m > 0.0) mount_[s].imu_pos += cfg_.lever_arm_error_m * random_unit(20 + s);
+    if (cfg_.lever_arm_error_m > 0.0)
+      mount_[s].imu_pos += cfg_.lever_arm_error_m * random_unit(20 + s);
     if (cfg_.mount_error_rad > 0.0) {
       mount_[s].q_si = Quat(Eigen::AngleAxisd(cfg_.mount_error_rad, random_unit(30 + s)));
       continue;
@@ -595,7 +596,8 @@ void Walker::soft_tissue(int segment, const Kin& k, JVec3& shift, JMat3& rot) co
       const double sa = hashed_normal(cfg_.seed, 70 + segment, 8 * a + 2 * h + 1);
       const double w = 2.0 * kPi * h;
       const double x = w * (k.phase.v + off);
-      v = v + PhaseValue{ca * std::cos(x) + sa * std::sin(x), w * (-ca * std::sin(x) + sa * std::cos(x)),
+      v = v + PhaseValue{ca * std::cos(x) + sa * std::sin(x),
+                         w * (-ca * std::sin(x) + sa * std::cos(x)),
                          -w * w * (ca * std::cos(x) + sa * std::sin(x))};
       norm += ca * ca + sa * sa;
     }
@@ -771,8 +773,9 @@ std::string Walker::description_yaml() const {
                                   "mounting is unknown to the user, as in a lab")
      << "\n";
   os << "# mounting errors: q_si "
-     << (cfg_.mount_error_rad > 0.0 ? "exactly " + std::to_string(cfg_.mount_error_rad * 180.0 / kPi)
-                                    : "scale " + std::to_string(cfg_.mount_tilt_rad * 180.0 / kPi))
+     << (cfg_.mount_error_rad > 0.0
+             ? "exactly " + std::to_string(cfg_.mount_error_rad * 180.0 / kPi)
+             : "scale " + std::to_string(cfg_.mount_tilt_rad * 180.0 / kPi))
      << " deg, lever arms " << cfg_.lever_arm_error_m << " m, soft tissue x" << cfg_.soft_tissue
      << "\n";
   os << "body: {height_m: " << body_.height << ", mass_kg: " << body_.mass << "}\n";

@@ -81,11 +81,11 @@ struct WalkConfig {
                                    ///< pin moves from the trailing to the leading foot
   double stair_rise_m = 0.15;      ///< stairs_loop: rise of one stair
   FieldKind field = FieldKind::kHomogeneous;
-  double field_uT = 48.0;             ///< Earth field magnitude
-  double dip_rad = 1.1;               ///< inclination (63 deg, central Europe)
-  double north_heading_rad = 0.5;     ///< magnetic north from world X (rotation about -Y... see
-                                      ///< FieldModel), 30 deg by default
-  double mount_tilt_rad = 0.14;       ///< scale of the fixed IMU mounting rotations q_SI (8 deg)
+  double field_uT = 48.0;          ///< Earth field magnitude
+  double dip_rad = 1.1;            ///< inclination (63 deg, central Europe)
+  double north_heading_rad = 0.5;  ///< magnetic north from world X (rotation about -Y... see
+                                   ///< FieldModel), 30 deg by default
+  double mount_tilt_rad = 0.14;    ///< scale of the fixed IMU mounting rotations q_SI (8 deg)
   /// > 0: every IMU's q_SI is a rotation of exactly this angle about a seeded random axis
   /// (uniform on the sphere), replacing the mount_tilt_rad draw. rad.
   double mount_error_rad = 0.0;
@@ -111,8 +111,8 @@ ImuErrorParams default_imu_errors();
 
 /// How one IMU sits on its segment, and where the segment's joint centres are.
 struct Mounting {
-  Quat q_si = Quat::Identity();  ///< IMU -> segment (eqs 3-5), true
-  Vec3 imu_pos = Vec3::Zero();   ///< IMU position in the segment frame, m, true (bone-fixed)
+  Quat q_si = Quat::Identity();         ///< IMU -> segment (eqs 3-5), true
+  Vec3 imu_pos = Vec3::Zero();          ///< IMU position in the segment frame, m, true (bone-fixed)
   Vec3 nominal_imu_pos = Vec3::Zero();  ///< where it was meant to sit (anthropometric place)
   /// IMU -> joint centre vectors in the segment frame (recording description `points`), true.
   std::array<int, 2> joints{{-1, -1}};
