@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The README's main command: installs what is missing, builds kinfuse (release), simulates a
-# short treadmill walk with exact ground truth, runs it through the paper's 7-segment chain with
-# the paper's filter and two alternatives, and writes the comparison report.
+# short treadmill walk with exact ground truth and a strap-on (unknown) IMU mounting, calibrates
+# the mounting from the recording, runs it through the 7-segment chain, and compares the default
+# settings, the paper's formulation and mekf in the report.
 #
 # usage: tools/demo.sh [OUT_DIR]      (default out/demo)
 set -euo pipefail
@@ -17,18 +18,24 @@ mkdir -p "$out"
 
 echo "== plugins"
 "$kinfuse" plugins
-echo "== simulate: 2 minutes of treadmill walking at 4 km/h, gait-lab magnetic field"
+echo "== simulate: 2 minutes of treadmill walking at 4 km/h, gait-lab magnetic field, IMUs strapped"
+echo "   on 10 deg off their nominal mounting and 3 cm off their nominal place (nominal description)"
+trial=treadmill_4kmh_gaitlab_demo
 "$kinfuse" simulate --condition treadmill --speed-kmh 4 --minutes 2 --seed 1 --field gait_lab \
-  --trial treadmill_4kmh_gaitlab_demo --out "$out/sim"
-echo "== run: the 7-segment chain with model_ekf"
-"$kinfuse" run --config configs/lower_body_7.yaml \
-  --recording "$out/sim/treadmill_4kmh_gaitlab_demo.csv" --out "$out/run/model_ekf"
-echo "== compare: model_ekf, mekf and gravity_ekf against the ground truth"
+  --mount-error-deg 10 --lever-arm-error-cm 3 --trial "$trial" --out "$out/sim"
+echo "== calibrate: IMU mounting and lever arms from the standing start and the walk"
+"$kinfuse" calibrate --config configs/lower_body_7.yaml --recording "$out/sim/$trial.csv" \
+  --out "$out/sim/${trial}_cal.yaml"
+echo "== run: the 7-segment chain with the calibration"
+"$kinfuse" run --config configs/lower_body_7.yaml --recording "$out/sim/$trial.csv" \
+  --description "$out/sim/${trial}_cal.yaml" --out "$out/run/lower_body_7"
+echo "== compare: default chain settings, the paper's formulation and mekf against the ground truth"
 "$kinfuse" compare \
-  --variant model_ekf=configs/lower_body_7.yaml \
+  --variant default=configs/lower_body_7.yaml \
+  --variant paper=configs/lower_body_7_paper.yaml \
   --variant mekf=configs/lower_body_7.yaml,*.filter=mekf \
-  --variant gravity_ekf=configs/lower_body_7.yaml,*.filter=gravity_ekf \
-  --recording "$out/sim/treadmill_4kmh_gaitlab_demo.csv" --out "$out/compare"
+  --recording "$out/sim/$trial.csv,description=$out/sim/${trial}_cal.yaml" --out "$out/compare"
 echo
-echo "estimates: $out/run/model_ekf_estimates.csv (.mot, .sto beside it)"
-echo "report:    $out/compare/report.html"
+echo "calibration: $out/sim/${trial}_cal.yaml"
+echo "estimates:   $out/run/lower_body_7_estimates.csv (.mot, .sto, _events.csv beside it)"
+echo "report:      $out/compare/report.html"

@@ -5,6 +5,8 @@
 # a gait lab (`--field gait_lab`), run through the 7-segment chain with model_ekf and with the
 # variants mekf, gravity_ekf, complementary and gyro_integration. Prints a Markdown table: our
 # median absolute flexion errors and Pearson r per joint beside the paper's.
+# The walks carry the exact IMU mounting (`--exact-description`: ideal conditions, as the paper's
+# optically identified mounting); lab-like conditions are bench/calib/lab_conditions.sh.
 #
 # usage: tools/reproduce_paper.sh            (after building, e.g. cmake --preset release)
 # environment (all optional):
@@ -54,7 +56,7 @@ for field in $FIELDS; do
       esac
       i=$(((s - 1) % ${#heights[@]}))
       [[ -f $sim/$trial.csv ]] && continue
-      echo "$KINFUSE simulate $args --field $field --seed $s --minutes $MINUTES" \
+      echo "$KINFUSE simulate $args --field $field --seed $s --minutes $MINUTES --exact-description" \
            "--height ${heights[$i]} --mass ${masses[$i]} --trial $trial --quiet --out $sim" \
            >>"$jobs_file"
     done
