@@ -2,7 +2,9 @@
 # CI path of the plugin authors' kit: install kinfuse into a temporary prefix, build the
 # out-of-tree example (examples/csv_plugin) against it, and run `kinfuse conformance` on the
 # example from the installed prefix: first through KINFUSE_PLUGIN_PATH on the example's build,
-# then installed by its own install rules (kinfuse_add_plugin) into the prefix and found there.
+# then installed by its own install rules (kinfuse_add_plugin) into the prefix and found there;
+# last, `kinfuse compare` scores two variants on the example's recording with an optical
+# reference (examples/csv_plugin/data/swing_with_reference.csv) read through the example driver.
 #
 #   .ci/example.sh [BUILD_DIR]
 # With BUILD_DIR (an existing, configured kinfuse build tree), that tree is built and installed;
@@ -49,4 +51,38 @@ test -f "$prefix/share/kinfuse/docs/conventions.md"
 "$prefix/bin/kinfuse" conformance example_csv \
   --good "$here/examples/csv_plugin/data/walk_good.csv" \
   --malformed "$here/examples/csv_plugin/data/walk_malformed.csv" >/dev/null
+
+swing="$here/examples/csv_plugin/data/swing_with_reference.csv"
+echo "== kinfuse conformance example_csv on a recording with a reference (qw,qx,qy,qz columns)"
+"$prefix/bin/kinfuse" conformance example_csv --good "$swing" >/dev/null
+
+echo "== kinfuse compare through the example driver: two variants scored against its reference"
+# kinfuse compare chooses a recording's SensorDriver with --driver NAME; a kinfuse whose compare
+# reads only the in-tree csv layout (before the run assembly took --driver) cannot run it.
+if "$prefix/bin/kinfuse" compare --help 2>&1 | grep -q -- '--driver NAME'; then
+  "$prefix/bin/kinfuse" compare --driver example_csv \
+    --variant "vqf=$here/configs/single_segment.yaml" \
+    --variant "gyro=$here/configs/single_segment.yaml,*.filter=gyro_integration" \
+    --recording "$swing" --out "$work/compare" --no-report >/dev/null
+  metrics="$work/compare/metrics.csv"
+  test -s "$metrics" || { echo "example: $metrics missing or empty" >&2; exit 1; }
+  # A row per variant with a finite median error (columns found by their header names).
+  awk -F, '
+    NR == 1 { for (i = 1; i <= NF; ++i) col[$i] = i; next }
+    { if ($col["median"] ~ /^[-+]?[0-9]*\.?[0-9]+([eE][-+]?[0-9]+)?$/) finite[$col["variant"]] = 1 }
+    END {
+      if (!("variant" in col) || !("median" in col)) {
+        print "example: metrics.csv has no variant or median column" > "/dev/stderr"; exit 1
+      }
+      n = split("vqf gyro", want, " ")
+      for (k = 1; k <= n; ++k) {
+        if (!(want[k] in finite)) {
+          print "example: metrics.csv has no finite median for variant " want[k] > "/dev/stderr"
+          exit 1
+        }
+      }
+    }' "$metrics"
+else
+  echo "   (skipped: this kinfuse compare has no --driver option)"
+fi
 echo "example: OK"

@@ -1,4 +1,5 @@
-# An out-of-tree kinfuse plugin: a SensorDriver for a `time_ms,ax,ay,az,gx,gy,gz` CSV layout.
+# An out-of-tree kinfuse plugin: a SensorDriver for a `time_ms,ax,ay,az,gx,gy,gz[,qw,qx,qy,qz]` CSV
+# layout.
 # Build it against an installed kinfuse:
 #   cmake -S . -B build -DCMAKE_PREFIX_PATH=/path/to/kinfuse/prefix
 #   cmake --build build
@@ -25,3 +26,7 @@ add_test(NAME example_csv_conformance
     --plugin-path ${CMAKE_CURRENT_BINARY_DIR}
     --good ${CMAKE_CURRENT_SOURCE_DIR}/data/walk_good.csv
     --malformed ${CMAKE_CURRENT_SOURCE_DIR}/data/walk_malformed.csv)
+add_test(NAME example_csv_conformance_with_reference
+  COMMAND ${KINFUSE_EXECUTABLE} conformance example_csv
+    --plugin-path ${CMAKE_CURRENT_BINARY_DIR}
+    --good ${CMAKE_CURRENT_SOURCE_DIR}/data/swing_with_reference.csv)
