@@ -57,32 +57,26 @@ echo "== kinfuse conformance example_csv on a recording with a reference (qw,qx,
 "$prefix/bin/kinfuse" conformance example_csv --good "$swing" >/dev/null
 
 echo "== kinfuse compare through the example driver: two variants scored against its reference"
-# kinfuse compare chooses a recording's SensorDriver with --driver NAME; a kinfuse whose compare
-# reads only the in-tree csv layout (before the run assembly took --driver) cannot run it.
-if "$prefix/bin/kinfuse" compare --help 2>&1 | grep -q -- '--driver NAME'; then
-  "$prefix/bin/kinfuse" compare --driver example_csv \
-    --variant "vqf=$here/configs/single_segment.yaml" \
-    --variant "gyro=$here/configs/single_segment.yaml,*.filter=gyro_integration" \
-    --recording "$swing" --out "$work/compare" --no-report >/dev/null
-  metrics="$work/compare/metrics.csv"
-  test -s "$metrics" || { echo "example: $metrics missing or empty" >&2; exit 1; }
-  # A row per variant with a finite median error (columns found by their header names).
-  awk -F, '
-    NR == 1 { for (i = 1; i <= NF; ++i) col[$i] = i; next }
-    { if ($col["median"] ~ /^[-+]?[0-9]*\.?[0-9]+([eE][-+]?[0-9]+)?$/) finite[$col["variant"]] = 1 }
-    END {
-      if (!("variant" in col) || !("median" in col)) {
-        print "example: metrics.csv has no variant or median column" > "/dev/stderr"; exit 1
+"$prefix/bin/kinfuse" compare --driver example_csv \
+  --variant "vqf=$here/configs/single_segment.yaml" \
+  --variant "gyro=$here/configs/single_segment.yaml,*.filter=gyro_integration" \
+  --recording "$swing" --out "$work/compare" --no-report >/dev/null
+metrics="$work/compare/metrics.csv"
+test -s "$metrics" || { echo "example: $metrics missing or empty" >&2; exit 1; }
+# A row per variant with a finite median error (columns found by their header names).
+awk -F, '
+  NR == 1 { for (i = 1; i <= NF; ++i) col[$i] = i; next }
+  { if ($col["median"] ~ /^[-+]?[0-9]*\.?[0-9]+([eE][-+]?[0-9]+)?$/) finite[$col["variant"]] = 1 }
+  END {
+    if (!("variant" in col) || !("median" in col)) {
+      print "example: metrics.csv has no variant or median column" > "/dev/stderr"; exit 1
+    }
+    n = split("vqf gyro", want, " ")
+    for (k = 1; k <= n; ++k) {
+      if (!(want[k] in finite)) {
+        print "example: metrics.csv has no finite median for variant " want[k] > "/dev/stderr"
+        exit 1
       }
-      n = split("vqf gyro", want, " ")
-      for (k = 1; k <= n; ++k) {
-        if (!(want[k] in finite)) {
-          print "example: metrics.csv has no finite median for variant " want[k] > "/dev/stderr"
-          exit 1
-        }
-      }
-    }' "$metrics"
-else
-  echo "   (skipped: this kinfuse compare has no --driver option)"
-fi
+    }
+  }' "$metrics"
 echo "example: OK"
