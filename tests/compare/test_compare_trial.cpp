@@ -54,17 +54,18 @@ const MetricRow* row(const TrialResult& r, const std::string& target, const std:
   return nullptr;
 }
 
-// The simulated recordings, made once for all tests of this file.
+// The simulated recordings, made once for all tests of this file, with the exact IMU mounting
+// (`--exact-description`): these tests check the engine and the report, not the calibration.
 class SimulatedWalk : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new fs::path(fs::temp_directory_path() /
                         ("kinfuse-compare-trial-" + std::to_string(::getpid())));
     fs::create_directories(*dir_);
-    const std::string cmd = kExe + " simulate --minutes 3 --seed 4 --trial treadmill_4kmh_s4 " +
+    const std::string cmd = kExe + " simulate --minutes 3 --seed 4 --exact-description --trial treadmill_4kmh_s4 " +
                             "--quiet --out " + (*dir_ / "sim").string() + " > /dev/null 2>&1";
     ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
-    const std::string lab = kExe + " simulate --minutes 1 --seed 1 --field gait_lab --trial lab " +
+    const std::string lab = kExe + " simulate --minutes 1 --seed 1 --field gait_lab --exact-description --trial lab " +
                             "--quiet --out " + (*dir_ / "sim").string() + " > /dev/null 2>&1";
     ASSERT_EQ(std::system(lab.c_str()), 0) << lab;
     // The same recordings with a description of the right leg only (a description may only

@@ -40,10 +40,14 @@ def test_bad_filter_parameter_is_a_parameter_error_with_its_key(walk, tmp_path):
     assert info.value.key
 
 
-def test_unknown_filter_plugin_is_a_plugin_not_found_error(walk):
-    with pytest.raises(kinfuse.PluginNotFoundError, match="no plugin named 'kalman9000'"):
+def test_unknown_filter_is_a_config_error_naming_segment_and_kind(walk):
+    # The run assembly checks plugin names before any data is read: a configuration error that
+    # names the segment, where the value was given and the filters there are.
+    with pytest.raises(kinfuse.ConfigError,
+                       match=r"segment 'r_foot'.*--set \*\.filter=kalman9000: no filter named "
+                             r"'kalman9000' \(known filters: .*model_ekf"):
         kinfuse.run(LOWER_BODY, walk, {"*.filter": "kalman9000"})
-    with pytest.raises(kinfuse.PluginError):
+    with pytest.raises(kinfuse.PluginNotFoundError, match="no plugin named 'kalman9000'"):
         kinfuse.plugin_parameters("kalman9000")
 
 
