@@ -54,7 +54,10 @@ int cmd_calibrate(int argc, char** argv) {
       "set,s", po::value(&req.overrides)->value_name("KEY=VALUE")->composing(),
       "override a configuration value, as in `kinfuse run`")(
       "driver", po::value(&req.driver)->value_name("NAME"),
-      "SensorDriver plugin reading the recording (default csv)")(
+      "SensorDriver plugin reading the recording (default: the description's or topology's "
+      "driver:, else csv)")(
+      "driver-param", po::value(&req.driver_params)->value_name("KEY=VALUE")->composing(),
+      "a parameter of the driver (repeatable; kinfuse plugins show NAME lists them)")(
       "plugin-path", po::value(&plugin_paths)->value_name("DIR")->composing(),
       "extra plugin directory (searched after $KINFUSE_PLUGIN_PATH)")(
       "min-still-s", po::value(&opt.min_still_s)->value_name("S"),

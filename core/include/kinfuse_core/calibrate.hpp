@@ -38,8 +38,9 @@ struct CalibrationRequest {
   std::filesystem::path recording;                   ///< the recording
   std::optional<std::filesystem::path> description;  ///< nominal description (else beside it)
   std::vector<std::string> overrides;                ///< "a.b=value" overrides, as `kinfuse run`
-  std::string driver = "csv";                        ///< SensorDriver plugin reading it
-  std::vector<std::filesystem::path> plugin_paths;   ///< extra plugin directories
+  std::string driver;  ///< SensorDriver plugin reading it (empty: the configuration's, else csv)
+  std::vector<std::string> driver_params;           ///< "KEY=VALUE" driver parameters
+  std::vector<std::filesystem::path> plugin_paths;  ///< extra plugin directories
 };
 
 /// The nominal segment model geometry the calibration starts from (from model_params).

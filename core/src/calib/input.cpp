@@ -1,5 +1,5 @@
-// read_calibration_input(): a recording read into memory for `kinfuse calibrate`, assembled
-// exactly like `kinfuse run` assembles a run (loader, driver by name, assemble_topology).
+// read_calibration_input(): a recording read into memory for `kinfuse calibrate`, assembled by
+// the same core::assemble_run() as `kinfuse run`.
 #include <cmath>
 
 #include "kinfuse/errors.hpp"
@@ -8,6 +8,7 @@
 #include "kinfuse_core/calibrate.hpp"
 #include "kinfuse_core/config.hpp"
 #include "kinfuse_core/loader.hpp"
+#include "kinfuse_core/run_assembly.hpp"
 
 namespace kinfuse::core::calib {
 
@@ -38,27 +39,23 @@ NominalSegment parse_nominal(const SegmentSpec& segment) {
 }
 
 CalibrationInput read_calibration_input(const CalibrationRequest& request) {
-  // The same steps as `kinfuse run` (tools/kinfuse/cmd_run.cpp): plugin paths from the
-  // topology, the driver opened on the recording, the topology assembled with the description.
-  std::vector<fs::path> extra = request.plugin_paths;
-  {
-    const Topology raw = parse_topology(load_config_file(request.topology));
-    for (const fs::path& p : raw.plugin_paths)
-      extra.push_back(p.is_relative() ? request.topology.parent_path() / p : p);
-  }
-  PluginLoader loader(PluginLoader::default_search_paths(extra));
-  std::shared_ptr<SensorDriver> driver =
-      loader.create<SensorDriver>(request.driver, RawParams{}, "sensor driver " + request.driver);
-  driver->open(request.recording.string());
-  TopologyRequest tr;
-  tr.topology = request.topology;
-  tr.recording = request.recording;
-  if (request.description) tr.description = *request.description;
-  tr.overrides = request.overrides;
+  // The one run assembly of `kinfuse run` (run_assembly.hpp), stopping before the chain: plugin
+  // paths, the driver opened on the recording, the one description, the overrides.
+  RunInputs inputs;
+  inputs.topology = request.topology;
+  inputs.overrides = request.overrides;
+  inputs.recording = request.recording.string();
+  inputs.description = request.description;
+  inputs.driver = request.driver;
+  inputs.driver_params = request.driver_params;
+  inputs.plugin_paths = request.plugin_paths;
+  inputs.build_chain = false;
+  AssembledRun run = assemble_run(inputs);
+  const std::shared_ptr<SensorDriver>& driver = run.driver;
 
   CalibrationInput in;
   in.description_text = driver->recording_description();
-  in.topology = assemble_topology(tr, in.description_text);
+  in.topology = std::move(run.topology);
   check_layout(in.topology, driver->layout(), request.recording.string());
   in.recording = request.recording.string();
 
