@@ -179,3 +179,44 @@ TEST_F(CompareCli, SingleImuRealRecordingScoresOrientationAfterConstantRotation)
 }
 
 }  // namespace
+
+namespace {
+
+double median_of(const std::vector<std::map<std::string, std::string>>& rows,
+                 const std::string& variant, const std::string& joint) {
+  for (const auto& r : rows)
+    if (r.at("variant") == variant && r.at("target") == joint && r.at("axis") == "flex" &&
+        r.at("window") == "all")
+      return std::stod(r.at("median"));
+  return NAN;
+}
+
+}  // namespace
+
+// The named variant of the paper's formulation (configs/lower_body_7_paper.yaml) runs beside the
+// default chain settings on an exact-mounting walk in the homogeneous field: every one of its
+// filter keys is accepted, both track the flexions closely, and the two are really different
+// settings (their estimates differ).
+TEST_F(CompareCli, PaperVariantConfigRunsBesideTheDefaultAndDiffersFromIt) {
+  const fs::path sim = dir_ / "paper_sim";
+  ASSERT_EQ(run(kExe +
+                " simulate --minutes 0.5 --seed 3 --exact-description --trial walk "
+                "--quiet --out " +
+                sim.string()),
+            0);
+  const fs::path out = dir_ / "paper_cmp";
+  const std::string def = (kSource / "configs" / "lower_body_7.yaml").string();
+  const std::string paper = (kSource / "configs" / "lower_body_7_paper.yaml").string();
+  ASSERT_EQ(run(kExe + " compare --no-report --variant default=" + def + " --variant paper=" +
+                paper + " --recording " + (sim / "walk.csv").string() + " --out " + out.string()),
+            0);
+  const auto rows = read_csv(out / "metrics.csv");
+  bool differ = false;
+  for (const char* joint : {"r_knee", "l_knee", "r_hip", "l_hip"}) {
+    const double d = median_of(rows, "default", joint), p = median_of(rows, "paper", joint);
+    EXPECT_LT(d, 2.0) << joint;
+    EXPECT_LT(p, 2.0) << joint;
+    differ = differ || d != p;
+  }
+  EXPECT_TRUE(differ) << "the paper variant gave the same flexion medians as the default";
+}
