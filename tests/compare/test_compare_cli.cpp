@@ -220,3 +220,88 @@ TEST_F(CompareCli, PaperVariantConfigRunsBesideTheDefaultAndDiffersFromIt) {
   }
   EXPECT_TRUE(differ) << "the paper variant gave the same flexion medians as the default";
 }
+
+namespace {
+
+std::string slurp_bytes(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream os;
+  os << in.rdbuf();
+  return os.str();
+}
+
+}  // namespace
+
+// #13 item 6: a compare in which every run fails exits non-zero naming the runs' errors and
+// leaves the outputs of an earlier compare in --out byte for byte as they were (it used to
+// replace metrics.csv with a header-only file).
+TEST_F(CompareCli, AllRunsFailingLeavesThePreviousOutputsUntouched) {
+  const fs::path sim = dir_ / "sim";
+  ASSERT_EQ(
+      run(kExe + " simulate --minutes 0.2 --seed 7 --trial walk --quiet --out " + sim.string()), 0);
+  const fs::path out = dir_ / "cmp";
+  const std::string config = (kSource / "configs" / "lower_body_7.yaml").string();
+  ASSERT_EQ(run(kExe + " compare --no-report --variant ekf=" + config + " --recording " +
+                (sim / "walk.csv").string() + " --out " + out.string()),
+            0);
+  const std::string metrics = slurp_bytes(out / "metrics.csv");
+  const std::string cost = slurp_bytes(out / "cost.csv");
+  ASSERT_GT(count_of(metrics, "\n"), 10u);
+  const fs::path report = out / "report.html";
+  { std::ofstream(report) << "previous report"; }
+
+  // The only recording is missing; then one that is malformed.
+  const fs::path bad = dir_ / "bad.csv";
+  { std::ofstream(bad) << "t_s,imu_gyro_x\nnot a number,1\n"; }
+  const fs::path err = dir_ / "stderr.txt";
+  for (const fs::path& rec : {dir_ / "missing.csv", bad}) {
+    const int rc =
+        std::system((kExe + " compare --variant ekf=" + config + " --recording " + rec.string() +
+                     " --out " + out.string() + " > /dev/null 2> " + err.string())
+                        .c_str());
+    ASSERT_TRUE(WIFEXITED(rc));
+    EXPECT_EQ(WEXITSTATUS(rc), 1) << rec;
+    const std::string msg = slurp(err);
+    EXPECT_NE(msg.find(rec.stem().string()), std::string::npos) << msg;
+    EXPECT_EQ(slurp_bytes(out / "metrics.csv"), metrics) << rec;
+    EXPECT_EQ(slurp_bytes(out / "cost.csv"), cost) << rec;
+    EXPECT_EQ(slurp_bytes(report), "previous report") << rec;
+  }
+}
+
+// #13 item 6: a gnuplot that never finishes is killed after KINFUSE_GNUPLOT_TIMEOUT seconds;
+// compare then skips the report with a clear message and exit 1, still writes metrics.csv, and
+// leaves no temporary folder behind.
+TEST_F(CompareCli, HangingGnuplotIsKilledAfterTheTimeoutAndTheReportSkipped) {
+  const fs::path sim = dir_ / "sim";
+  ASSERT_EQ(
+      run(kExe + " simulate --minutes 0.2 --seed 8 --trial walk --quiet --out " + sim.string()), 0);
+  const fs::path fake = dir_ / "fake_gnuplot.sh";
+  { std::ofstream(fake) << "#!/bin/sh\nsleep 600\n"; }
+  fs::permissions(fake, fs::perms::owner_all);
+  const fs::path tmp = dir_ / "tmp";
+  fs::create_directories(tmp);
+  const fs::path out = dir_ / "cmp";
+  const fs::path err = dir_ / "stderr.txt";
+  const std::string config = (kSource / "configs" / "lower_body_7.yaml").string();
+  const int rc = std::system(
+      ("TMPDIR=" + tmp.string() + " KINFUSE_GNUPLOT=" + fake.string() +
+       " KINFUSE_GNUPLOT_TIMEOUT=2 " + kExe + " compare --variant ekf=" + config + " --recording " +
+       (sim / "walk.csv").string() + " --out " + out.string() + " > /dev/null 2> " + err.string())
+          .c_str());
+  // It returned (the timeout ended the hang), with exit 1 and the reason.
+  ASSERT_TRUE(WIFEXITED(rc));
+  EXPECT_EQ(WEXITSTATUS(rc), 1);
+  const std::string msg = slurp(err);
+  EXPECT_NE(msg.find("report skipped"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("did not finish within 2 s"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("KINFUSE_GNUPLOT_TIMEOUT"), std::string::npos) << msg;
+  EXPECT_GT(read_csv(out / "metrics.csv").size(), 10u);
+  EXPECT_FALSE(fs::exists(out / "report.html"));
+  EXPECT_TRUE(fs::is_empty(tmp)) << "temporary files left in " << tmp;
+
+  // A limit that is not a positive number of seconds is refused.
+  EXPECT_EQ(run("KINFUSE_GNUPLOT_TIMEOUT=-1 " + kExe + " compare --variant ekf=" + config +
+                " --recording " + (sim / "walk.csv").string() + " --out " + out.string()),
+            2);
+}

@@ -1,6 +1,7 @@
 // kinfuse compare: score filter variants on recordings; tidy CSV, terminal table, HTML report.
 #include <boost/program_options.hpp>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -44,7 +45,12 @@ constexpr const char* kUsage =
     "      --recording sim/treadmill_4kmh_s1.csv --out out/compare\n"
     "  kinfuse compare --variant ekf=configs/single_segment.yaml \\\n"
     "      --recording ../shared/data/broad/02_undisturbed_slow_rotation_B.csv,*.imu=imu \\\n"
-    "      --out out/broad --markdown out/broad/table.md\n\n";
+    "      --out out/broad --markdown out/broad/table.md\n\n"
+    "If every run fails, nothing in DIR is written or replaced (exit 1 with the runs' errors).\n"
+    "Environment: KINFUSE_GNUPLOT = the gnuplot executable (default gnuplot on PATH);\n"
+    "KINFUSE_GNUPLOT_TIMEOUT = seconds one gnuplot call may take before it is killed\n"
+    "(default 120); a report that fails is skipped with its error (metrics.csv and cost.csv\n"
+    "are still written) and compare exits 1.\n\n";
 
 }  // namespace
 
@@ -145,8 +151,19 @@ int cmd_compare(int argc, char** argv) {
                   << recordings[k].path << ", " << recordings[i].path << ")\n";
         return 2;
       }
-  std::filesystem::create_directories(out_dir);
-
+  // The report's gnuplot and its time limit (#13: a hanging gnuplot hung compare forever).
+  std::string gnuplot = "gnuplot";
+  double gnuplot_timeout_s = 120.0;
+  if (const char* g = std::getenv("KINFUSE_GNUPLOT"); g && *g) gnuplot = g;
+  if (const char* t = std::getenv("KINFUSE_GNUPLOT_TIMEOUT"); t && *t) {
+    char* end = nullptr;
+    gnuplot_timeout_s = std::strtod(t, &end);
+    if (end == t || *end != '\0' || !std::isfinite(gnuplot_timeout_s) || gnuplot_timeout_s <= 0) {
+      std::cerr << "kinfuse compare: KINFUSE_GNUPLOT_TIMEOUT='" << t
+                << "': expected a finite number of seconds > 0\n";
+      return 2;
+    }
+  }
   core::eval::CompareOptions options;
   options.jobs = jobs;
   options.alignment_skip_s = skip;
@@ -169,6 +186,18 @@ int cmd_compare(int argc, char** argv) {
       std::cerr << ": FAILED: " << r.error << "\n";
   };
   const auto results = core::eval::run_compare(variants, recordings, options);
+  int failed = 0;
+  for (const auto& r : results) failed += r.error.empty() ? 0 : 1;
+  // #13: a compare in which every run failed has nothing to report; it must not replace the
+  // outputs of an earlier compare in DIR with header-only files.
+  if (!results.empty() && failed == static_cast<int>(results.size())) {
+    std::cerr << "kinfuse compare: all " << total << " runs failed; nothing written to " << out_dir
+              << ":\n";
+    for (const auto& r : results)
+      std::cerr << "  " << r.recording << " x " << r.variant << ": " << r.error << "\n";
+    return 1;
+  }
+  std::filesystem::create_directories(out_dir);
 
   const std::filesystem::path dir(out_dir);
   core::eval::write_metrics_csv(dir / "metrics.csv", results);
@@ -195,12 +224,19 @@ int cmd_compare(int argc, char** argv) {
     std::string cmd = "kinfuse compare";
     for (int i = 1; i < argc; ++i) cmd += std::string(" ") + argv[i];
     ro.command_line = cmd;
-    const auto rs = core::eval::write_html_report(dir / "report.html", results, ro);
-    std::cerr << "wrote " << (dir / "report.html").string() << " (" << rs.figures << " figures), "
-              << (dir / "metrics.csv").string() << ", " << (dir / "cost.csv").string() << "\n";
+    ro.gnuplot = gnuplot;
+    ro.gnuplot_timeout_s = gnuplot_timeout_s;
+    try {
+      const auto rs = core::eval::write_html_report(dir / "report.html", results, ro);
+      std::cerr << "wrote " << (dir / "report.html").string() << " (" << rs.figures << " figures), "
+                << (dir / "metrics.csv").string() << ", " << (dir / "cost.csv").string() << "\n";
+    } catch (const DataError& e) {
+      std::cerr << "kinfuse compare: report skipped: " << e.what() << "\n"
+                << "kinfuse compare: wrote " << (dir / "metrics.csv").string() << ", "
+                << (dir / "cost.csv").string() << " (no report.html)\n";
+      if (!failed) return 1;
+    }
   }
-  int failed = 0;
-  for (const auto& r : results) failed += r.error.empty() ? 0 : 1;
   if (failed) {
     std::cerr << "kinfuse compare: " << failed << " of " << total << " runs failed\n";
     return 1;

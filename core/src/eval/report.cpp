@@ -8,12 +8,15 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <sstream>
+#include <thread>
 
 #include "kinfuse/errors.hpp"
 #include "kinfuse_core/estimate_writers.hpp"
@@ -152,8 +155,8 @@ std::string preamble(int w, int h, const std::filesystem::path& svg) {
 // One figure in the making: a script, its data files, its SVG, all in the temp dir.
 class FigureMaker {
  public:
-  FigureMaker(const std::filesystem::path& dir, std::string gnuplot)
-      : dir_(dir), gnuplot_(std::move(gnuplot)) {}
+  FigureMaker(const std::filesystem::path& dir, std::string gnuplot, double timeout_s)
+      : dir_(dir), gnuplot_(std::move(gnuplot)), timeout_s_(timeout_s) {}
   std::filesystem::path data_path(const std::string& name) const { return dir_ / name; }
   /// Runs `script_body` (after the preamble) and returns the inline SVG.
   std::string render(int w, int h, const std::string& script_body) {
@@ -162,7 +165,7 @@ class FigureMaker {
     const auto gp = dir_ / (id + ".gp");
     write_file(gp, preamble(w, h, svg) + script_body);
     last_width_ = w;
-    return run_gnuplot_svg(gnuplot_, gp, svg, id + "_");
+    return run_gnuplot_svg(gnuplot_, gp, svg, id + "_", timeout_s_);
   }
   /// The width in px of the last figure rendered (its natural size in the page).
   int last_width() const { return last_width_; }
@@ -170,6 +173,7 @@ class FigureMaker {
  private:
   std::filesystem::path dir_;
   std::string gnuplot_;
+  double timeout_s_;
   int count_ = 0;
   int last_width_ = 0;
 };
@@ -666,23 +670,49 @@ th{background:#f0f3f8}td:first-child,th:first-child{text-align:left}
 }  // namespace
 
 std::string run_gnuplot_svg(const std::string& gnuplot, const std::filesystem::path& script,
-                            const std::filesystem::path& svg_path, const std::string& id_prefix) {
+                            const std::filesystem::path& svg_path, const std::string& id_prefix,
+                            double timeout_s) {
   const std::filesystem::path err_path = script.string() + ".err";
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_addopen(&actions, 2, err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
                                    0600);
   posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
+  // Its own process group, so a timeout kills gnuplot and anything it started (#13).
+  posix_spawnattr_t attr;
+  posix_spawnattr_init(&attr);
+  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP);
+  posix_spawnattr_setpgroup(&attr, 0);
   std::string arg0 = gnuplot, arg1 = script.string();
   char* argv[] = {arg0.data(), arg1.data(), nullptr};
   pid_t pid = 0;
-  const int rc = posix_spawnp(&pid, gnuplot.c_str(), &actions, nullptr, argv, environ);
+  const int rc = posix_spawnp(&pid, gnuplot.c_str(), &actions, &attr, argv, environ);
   posix_spawn_file_actions_destroy(&actions);
+  posix_spawnattr_destroy(&attr);
   if (rc != 0)
     throw DataError("report: cannot run '" + gnuplot + "' (" + std::strerror(rc) +
                     "); install gnuplot (Debian: apt-get install gnuplot-nox)");
+  // Poll until the child exits or the deadline passes; then kill its group and reap it.
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::duration<double>(std::max(timeout_s, 0.0));
   int status = 0;
-  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  for (;;) {
+    const pid_t w = waitpid(pid, &status, WNOHANG);
+    if (w == pid) break;
+    if (w < 0 && errno != EINTR)
+      throw DataError("report: cannot wait for '" + gnuplot + "': " + std::strerror(errno));
+    if (std::chrono::steady_clock::now() >= deadline) {
+      ::kill(-pid, SIGKILL);
+      ::kill(pid, SIGKILL);
+      while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+      }
+      std::ostringstream msg;
+      msg << "report: '" << gnuplot << "' did not finish within " << timeout_s << " s on "
+          << script.filename().string()
+          << " and was killed (KINFUSE_GNUPLOT_TIMEOUT sets the limit)";
+      throw DataError(msg.str());
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   const std::string err = read_file(err_path);
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || !std::filesystem::exists(svg_path))
@@ -703,7 +733,7 @@ ReportSummary write_html_report(const std::filesystem::path& path,
                                 const std::vector<TrialResult>& results,
                                 const ReportOptions& options) {
   TempDir tmp;
-  FigureMaker fm(tmp.path(), options.gnuplot);
+  FigureMaker fm(tmp.path(), options.gnuplot, options.gnuplot_timeout_s);
   ReportSummary summary;
   std::ostringstream body;
 

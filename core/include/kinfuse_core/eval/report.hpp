@@ -23,8 +23,9 @@ namespace kinfuse::core::eval {
 /// Options of write_html_report().
 struct ReportOptions {
   std::string title = "kinfuse compare";
-  std::string gnuplot = "gnuplot";  ///< the gnuplot executable (looked up on PATH)
-  std::string command_line;         ///< shown in the report header (how it was made)
+  std::string gnuplot = "gnuplot";   ///< the gnuplot executable (looked up on PATH)
+  std::string command_line;          ///< shown in the report header (how it was made)
+  double gnuplot_timeout_s = 120.0;  ///< one gnuplot call is killed after this many seconds
 };
 
 /// What the report contains.
@@ -34,12 +35,15 @@ struct ReportSummary {
 
 /// Runs gnuplot on `script` (a complete script that writes an SVG to `svg_path`) and returns
 /// the SVG text ready to be inlined (XML prolog removed, element ids prefixed with `id_prefix`
-/// so several figures can share one page). Throws DataError with gnuplot's messages on failure.
+/// so several figures can share one page). Throws DataError with gnuplot's messages on failure;
+/// a gnuplot still running after `timeout_s` seconds is killed (with its process group) and
+/// reported as a DataError.
 std::string run_gnuplot_svg(const std::string& gnuplot, const std::filesystem::path& script,
-                            const std::filesystem::path& svg_path, const std::string& id_prefix);
+                            const std::filesystem::path& svg_path, const std::string& id_prefix,
+                            double timeout_s = 120.0);
 
 /// Writes the report for `results` to `path` (atomically). Throws DataError if gnuplot cannot
-/// be run or fails.
+/// be run, fails or times out (the temporary folder is removed and `path` left untouched).
 ReportSummary write_html_report(const std::filesystem::path& path,
                                 const std::vector<TrialResult>& results,
                                 const ReportOptions& options = {});
