@@ -6,8 +6,10 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
+#include <fstream>
 #include <string>
 #include <thread>
 
@@ -178,6 +180,126 @@ TEST_F(Cli, CompareRefusesDuplicateVariantsNegativeJobsAndNanSkip) {
     EXPECT_NE(r.err.find(c.says), std::string::npos) << r.err;
   }
   EXPECT_FALSE(fs::exists(dir_ / "cmp"));
+}
+
+TEST_F(Cli, EveryCommandRefusesAnOptionAsAValueAndStrayPositionalArguments) {
+  const std::string cfg = q(fs::path(KINFUSE_SOURCE_DIR) / "configs" / "single_segment.yaml");
+  const fs::path rec = hardening::write_imu_recording(dir_ / "rec.csv", 200, 0.0, nullptr);
+  const std::string run = "run --config " + cfg + " --recording " + q(rec) + " --set body.imu=imu";
+  struct Case {
+    std::string args, says;
+  } cases[] = {
+      {run + " --out --out " + q(dir_ / "B"), "option '--out' got '--out' as its value"},
+      {run + " --out " + q(dir_ / "B") + " stray", "unexpected argument 'stray'"},
+      {"run --config --recording " + q(rec) + " --out " + q(dir_ / "B"),
+       "option '--config' got '--recording'"},
+      {"simulate --out --quiet", "option '--out' got '--quiet'"},
+      {"simulate --out " + q(dir_ / "sim") + " extra", "unexpected argument 'extra'"},
+      {"calibrate --config " + cfg + " --recording " + q(rec) + " --out " + q(dir_ / "cal") +
+           " stray",
+       "unexpected argument 'stray'"},
+      {"compare --recording " + q(rec) + " --out --variant a=" + cfg,
+       "option '--out' got '--variant'"},
+      {"compare --recording " + q(rec) + " --out " + q(dir_ / "cmp") + " --variant a=" + cfg +
+           " stray",
+       "unexpected argument 'stray'"},
+      {"conformance csv second", "unexpected argument 'second'"},
+      {"plugins --plugin-path --quiet", "option '--plugin-path' got '--quiet'"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.args);
+    const auto r = run_kinfuse(c.args, dir_);
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_NE(r.err.find(c.says), std::string::npos) << r.err;
+  }
+  for (const auto& e : fs::directory_iterator(dir_)) {
+    const std::string name = e.path().filename().string();
+    EXPECT_TRUE(name == "out" || name == "rec.csv" || name == "stdout.txt" || name == "stderr.txt")
+        << "written: " << name;
+  }
+  EXPECT_FALSE(fs::exists("--out.mot"));
+}
+
+TEST_F(Cli, CrOnlyLineEndingsAreReportedAsSuch) {
+  const fs::path lf = hardening::write_imu_recording(dir_ / "lf.csv", 50, 0.0, nullptr);
+  std::string text = hardening::slurp(lf);
+  std::replace(text.begin(), text.end(), '\n', '\r');
+  const fs::path rec = dir_ / "rec.csv";
+  std::ofstream(rec, std::ios::binary) << text;
+  const auto r = run_kinfuse(
+      "run --config " + q(fs::path(KINFUSE_SOURCE_DIR) / "configs" / "single_segment.yaml") +
+          " --recording " + q(rec) + " --out " + q(dir_ / "est") + " --set body.imu=imu",
+      dir_);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("rec.csv:1: the file uses CR-only (classic Mac) line endings"),
+            std::string::npos)
+      << r.err;
+  EXPECT_FALSE(fs::exists(dir_ / "est.mot"));
+}
+
+TEST_F(Cli, NulBytesOfAnInputAreNeverEchoedRaw) {
+  const std::string cfg = q(fs::path(KINFUSE_SOURCE_DIR) / "configs" / "single_segment.yaml");
+  // In a value cell (line 3) and in a column name of the header.
+  const fs::path cell = hardening::write_imu_recording(dir_ / "cell.csv", 50, 0.0,
+                                                       [](int row, std::vector<std::string>& v) {
+                                                         if (row == 1)
+                                                           v[1] = std::string("1\0x", 3);
+                                                       });
+  std::string text = hardening::slurp(cell);
+  text.replace(text.find("imu_mag_z_uT"), 12, std::string("imu_mag_z\0uT", 12));
+  const fs::path header = dir_ / "header.csv";
+  std::ofstream(header, std::ios::binary) << text;
+  {
+    const auto r = run_kinfuse("run --config " + cfg + " --recording " + q(cell) + " --out " +
+                                   q(dir_ / "est") + " --set body.imu=imu",
+                               dir_);
+    EXPECT_EQ(r.exit_code, 1) << r.err;
+    EXPECT_NE(r.err.find("cell.csv:3: column 'imu_gyr_x_rad_s'"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("'1\\0x'"), std::string::npos) << r.err;
+    EXPECT_EQ(r.err.find('\0'), std::string::npos) << r.err;
+  }
+  {
+    const auto r = run_kinfuse("run --config " + cfg + " --recording " + q(header) + " --out " +
+                                   q(dir_ / "est") + " --set body.imu=imu",
+                               dir_);
+    EXPECT_EQ(r.exit_code, 1) << r.err;
+    EXPECT_NE(r.err.find("header.csv:1"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("imu_mag_z\\0uT"), std::string::npos) << r.err;
+    EXPECT_EQ(r.err.find('\0'), std::string::npos) << r.err;
+  }
+  // A configuration: refused at the byte, by line and column.
+  try {
+    parse_config_text(std::string("kinfuse_topology: 1\nname: a\0b\n", 30), "t.yaml");
+    FAIL() << "accepted a NUL byte";
+  } catch (const DataError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("t.yaml:2:8: a NUL byte"), std::string::npos) << what;
+    EXPECT_EQ(what.find('\0'), std::string::npos) << what;
+  }
+}
+
+TEST_F(Cli, MissingPluginPathsDirectoryOfATopologyIsReported) {
+  std::string topo =
+      hardening::slurp(fs::path(KINFUSE_SOURCE_DIR) / "configs" / "single_segment.yaml");
+  const std::string empty = "plugin_paths: []";
+  ASSERT_NE(topo.find(empty), std::string::npos);
+  topo.replace(topo.find(empty), empty.size(), "plugin_paths:\n  - no_such_plugins");
+  const fs::path cfg = dir_ / "topo.yaml";
+  std::ofstream(cfg) << topo;
+  std::size_t line = 1;
+  for (std::size_t i = 0; i < topo.find("  - no_such_plugins"); ++i) line += topo[i] == '\n';
+  const Topology t = read_topology(cfg);
+  ASSERT_EQ(t.notes.size(), 1u);
+  EXPECT_NE(t.notes[0].find("topo.yaml:" + std::to_string(line) + ":"), std::string::npos)
+      << t.notes[0];
+  EXPECT_NE(t.notes[0].find("no_such_plugins' does not exist"), std::string::npos) << t.notes[0];
+
+  const fs::path rec = hardening::write_imu_recording(dir_ / "rec.csv", 300, 0.5, nullptr);
+  const auto r = run_kinfuse("run --quiet --config " + q(cfg) + " --recording " + q(rec) +
+                                 " --out " + q(dir_ / "est") + " --set body.imu=imu",
+                             dir_);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("note: " + t.notes[0]), std::string::npos) << r.err;
 }
 
 }  // namespace

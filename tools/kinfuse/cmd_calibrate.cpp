@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "cli_args.hpp"
 #include "commands.hpp"
 #include "kinfuse_core/atomic_file.hpp"
 #include "kinfuse_core/calibrate.hpp"
@@ -66,8 +67,7 @@ int cmd_calibrate(int argc, char** argv) {
       "shortest walk after it used (default 20)")("quiet,q", po::bool_switch(&quiet), "no summary");
   po::variables_map vm;
   try {
-    po::store(po::command_line_parser(argc, argv).options(opts).run(), vm);
-    po::notify(vm);
+    parse_command_line(argc, argv, opts, vm);
   } catch (const po::error& e) {
     std::cerr << "kinfuse calibrate: " << e.what() << "\n\n";
     print_help(std::cerr, opts);

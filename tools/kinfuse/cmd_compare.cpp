@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "cli_args.hpp"
 #include "commands.hpp"
 #include "kinfuse/errors.hpp"
 #include "kinfuse_core/eval/compare.hpp"
@@ -90,8 +91,7 @@ int cmd_compare(int argc, char** argv) {
   opts.add(scoring);
   po::variables_map vm;
   try {
-    po::store(po::command_line_parser(argc, argv).options(opts).run(), vm);
-    po::notify(vm);
+    parse_command_line(argc, argv, opts, vm);
   } catch (const po::error& e) {
     std::cerr << "kinfuse compare: " << e.what() << "\n\n" << opts << "\n";
     return 2;

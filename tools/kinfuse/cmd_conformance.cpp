@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "cli_args.hpp"
 #include "commands.hpp"
 #include "kinfuse/conformance.hpp"
 #include "kinfuse_core/config.hpp"
@@ -196,8 +197,7 @@ int cmd_conformance(int argc, char** argv) {
   positional.add("target", 1);
   po::variables_map vm;
   try {
-    po::store(po::command_line_parser(argc, argv).options(all).positional(positional).run(), vm);
-    po::notify(vm);
+    parse_command_line(argc, argv, all, vm, &positional);
   } catch (const po::error& e) {
     std::cerr << "kinfuse conformance: " << e.what() << "\n\n";
     print_help(std::cerr, desc);

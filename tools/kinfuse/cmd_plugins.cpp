@@ -8,6 +8,7 @@
 #include <system_error>
 #include <vector>
 
+#include "cli_args.hpp"
 #include "commands.hpp"
 #include "kinfuse_core/loader.hpp"
 
@@ -160,8 +161,7 @@ int cmd_plugins(int argc, char** argv) {
 
   po::variables_map vm;
   try {
-    po::store(po::command_line_parser(argc, argv).options(all).positional(positional).run(), vm);
-    po::notify(vm);
+    parse_command_line(argc, argv, all, vm, &positional);
   } catch (const po::error& e) {
     std::cerr << "kinfuse plugins: " << e.what() << "\n\n";
     print_help(std::cerr, opts);

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "cli_args.hpp"
 #include "commands.hpp"
 #include "kinfuse_core/chain.hpp"
 #include "kinfuse_core/config.hpp"
@@ -87,8 +88,7 @@ int cmd_run(int argc, char** argv) {
                                                         "no progress bar and no summary line");
   po::variables_map vm;
   try {
-    po::store(po::command_line_parser(argc, argv).options(opts).run(), vm);
-    po::notify(vm);
+    parse_command_line(argc, argv, opts, vm);
   } catch (const po::error& e) {
     std::cerr << "kinfuse run: " << e.what() << "\n\n";
     print_help(std::cerr, opts);

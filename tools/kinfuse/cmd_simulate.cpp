@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "cli_args.hpp"
 #include "commands.hpp"
 #include "kinfuse_core/loader.hpp"
 #include "kinfuse_core/recording_writer.hpp"
@@ -88,8 +89,7 @@ int cmd_simulate(int argc, char** argv) {
       "quiet,q", po::bool_switch(&quiet), "no summary");
   po::variables_map vm;
   try {
-    po::store(po::command_line_parser(argc, argv).options(opts).run(), vm);
-    po::notify(vm);
+    parse_command_line(argc, argv, opts, vm);
   } catch (const po::error& e) {
     std::cerr << "kinfuse simulate: " << e.what() << "\n\n";
     print_help(std::cerr, opts);

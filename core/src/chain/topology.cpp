@@ -451,10 +451,22 @@ Topology parse_topology(const RawValue& root) {
 }
 
 Topology read_topology(const std::filesystem::path& path) {
-  Topology t = parse_topology(load_config_file(path));
+  const RawValue root = load_config_file(path);
+  Topology t = parse_topology(root);
   if (t.where.empty()) t.where = path.string();
-  for (auto& p : t.plugin_paths) {
+  const RawValue* listed = find_child(root, "plugin_paths");
+  for (std::size_t i = 0; i < t.plugin_paths.size(); ++i) {
+    auto& p = t.plugin_paths[i];
     if (p.is_relative()) p = path.parent_path() / p;
+    std::error_code ec;
+    if (!std::filesystem::is_directory(p, ec)) {
+      const std::string where =
+          listed != nullptr && i < listed->items.size() ? listed->items[i].where : t.where;
+      t.notes.push_back(
+          where + ": plugin_paths directory '" + p.string() +
+          (std::filesystem::exists(p, ec) ? "' is not a directory" : "' does not exist") +
+          " (no plugins are searched there)");
+    }
   }
   return t;
 }

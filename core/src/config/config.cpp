@@ -3,6 +3,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <fstream>
 #include <sstream>
 
@@ -90,6 +91,17 @@ void set_origin(RawValue& value, const std::string& where) {
 }  // namespace
 
 RawValue parse_config_text(std::string_view text, std::string_view name) {
+  // #13: a NUL byte is no YAML text; refused here (named by position, never echoed raw) before
+  // any message could quote the scalar or key holding it.
+  if (const std::size_t nul = text.find('\0'); nul != std::string_view::npos) {
+    const std::string_view before = text.substr(0, nul);
+    const std::size_t line =
+        static_cast<std::size_t>(std::count(before.begin(), before.end(), '\n')) + 1;
+    const std::size_t line_start = before.rfind('\n');
+    const std::size_t column = line_start == std::string_view::npos ? nul + 1 : nul - line_start;
+    throw DataError(std::string(name) + ":" + std::to_string(line) + ":" + std::to_string(column) +
+                    ": a NUL byte (\\0) in the configuration: a YAML text file is expected");
+  }
   YAML::Node root;
   try {
     root = load_yaml_bounded(text, name);  // alias expansion bounded (yaml_guard.hpp)

@@ -237,6 +237,9 @@ AssembledRun assemble_run(const RunInputs& in) {
   const Topology file = read_topology(in.topology);  // the one parse of the topology file
   run.loader = std::make_unique<PluginLoader>(plugin_search_path(file, in.plugin_paths));
   for (const auto& line : run.loader->shadowed()) add_note(run.notes, line);
+  for (const auto& note : file.notes) {
+    if (note.find("plugin_paths directory") != std::string::npos) add_note(run.notes, note);
+  }
 
   // The driver first (the description it carries, if any, decides the precedence below). Its
   // name and parameters: topology, the description file (explicit or beside the recording: it

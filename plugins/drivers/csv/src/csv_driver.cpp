@@ -25,6 +25,21 @@ std::string_view trim(std::string_view s) {
   return s;
 }
 
+// The text of an error message with every NUL byte written as `\0`, so that a binary or damaged
+// file never puts a raw NUL (which ends the message for C tools) into what is printed.
+std::string visible(std::string_view text) {
+  std::string out;
+  out.reserve(text.size());
+  for (const char c : text) {
+    if (c == '\0') {
+      out += "\\0";
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
 bool blank_line(std::string_view line) {
   return trim(line).empty();
 }
@@ -107,6 +122,13 @@ void CsvDriver::open(const std::string& location) {
   if (!reader_.next(header, terminated)) {
     throw DataError(path_ + ":1: empty file: no header row");
   }
+  if (header.find('\r') != std::string_view::npos) {
+    // Nothing but CR ends a line (a trailing CR of CRLF is already removed): the whole file is
+    // one "line".
+    throw DataError(path_ +
+                    ":1: the file uses CR-only (classic Mac) line endings; convert them to LF or "
+                    "CRLF (e.g. tr '\\r' '\\n')");
+  }
   parse_header(header);
   read_description();
   opened_ = true;
@@ -125,12 +147,12 @@ void CsvDriver::parse_header(std::string_view header) {
       throw DataError(where + ": column " + std::to_string(columns_.size() + 1) +
                       " has an empty name");
     }
-    const std::string name(cell);
+    const std::string name = visible(cell);  // as quoted in every message about the column
     if (find_name(columns_, name) >= 0) {
       throw DataError(where + ": column '" + name + "' appears more than once");
     }
     columns_.push_back(name);
-    parsed.push_back(parse_column_name(cell, time_column_, where));
+    parsed.push_back(parse_column_name(name, time_column_, where));
     if (comma == std::string_view::npos) break;
     start = comma + 1;
   }
@@ -285,7 +307,7 @@ void CsvDriver::read_description() {
 }
 
 void CsvDriver::fail_line(const std::string& why) const {
-  throw DataError(path_ + ":" + std::to_string(reader_.line_number()) + ": " + why);
+  throw DataError(path_ + ":" + std::to_string(reader_.line_number()) + ": " + visible(why));
 }
 
 void CsvDriver::fail_cell(std::size_t column, const std::string& why) const {
