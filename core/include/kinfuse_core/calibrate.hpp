@@ -63,9 +63,9 @@ struct CalibrationInput {
   std::string description_text;             ///< the driver's description (kept in header)
 };
 
-/// Reads a recording for calibration through the loader, the driver and assemble_topology() —
-/// the one place that does so, so it can follow `kinfuse run`'s assembly. Throws DataError /
-/// UsageError with the file or entry named (unknown source, topology errors, empty recording).
+/// Reads a recording for calibration through core::assemble_run() (run_assembly.hpp, stopping
+/// before the chain), the same assembly as `kinfuse run`. Throws DataError / UsageError with the
+/// file or entry named (unknown source, topology errors, empty recording).
 CalibrationInput read_calibration_input(const CalibrationRequest& request);
 
 /// Parses the nominal geometry of one segment (q_si, points, imu_height, origin).
