@@ -12,7 +12,7 @@ from .errors import KinfuseError
 USAGE = """usage: python3 -m kinfuse compare --variant NAME=CONFIG[,key=value...] [--variant ...]
                                   --recording FILE[,key=value...] [--recording ...]
                                   --out DIR [--scheduler ADDRESS] [--jobs N]
-                                  [--markdown FILE] [--no-report]
+                                  [--markdown FILE] [--no-report] [--plugin-path DIR]...
 
 Runs every variant over every recording as `kinfuse compare` does (see `kinfuse compare
 --help` for the variant and override syntax). With --scheduler tcp://HOST:8786, each
@@ -38,6 +38,8 @@ def _compare(argv):
                    help="seconds left out at the start when estimating the world rotation")
     p.add_argument("--title", default="kinfuse compare", help="title of the HTML report")
     p.add_argument("--no-report", action="store_true", help="do not write report.html")
+    p.add_argument("--plugin-path", action="append", default=[],
+                   help="extra plugin directory (repeatable; as `kinfuse compare --plugin-path`)")
     args = p.parse_args(argv)
     if not args.variant or not args.recording or not args.out:
         print("python3 -m kinfuse compare: --variant, --recording and --out are required\n",
@@ -69,7 +71,8 @@ def _compare(argv):
         client = Client(args.scheduler)
     try:
         trials = run_trials(variants, recordings, client=client, jobs=args.jobs,
-                            alignment_skip=args.alignment_skip, progress=True)
+                            alignment_skip=args.alignment_skip, progress=True,
+                            plugin_paths=args.plugin_path)
     finally:
         if client is not None:
             client.close()

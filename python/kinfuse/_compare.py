@@ -6,7 +6,7 @@ import uuid
 import pandas as pd
 
 from . import _kinfuse
-from ._api import _overrides
+from ._api import _overrides, _paths
 from .errors import CompareError
 
 
@@ -52,16 +52,19 @@ def _recording_specs(recordings):
     return out
 
 
-def _job(variant, recording, alignment_skip):
+def _job(variant, recording, alignment_skip, plugin_paths=()):
     """One recording x variant, run and scored where it is called (a Dask worker)."""
-    return _kinfuse.compare_job(variant, recording, alignment_skip)
+    return _kinfuse.compare_job(variant, recording, alignment_skip, list(plugin_paths))
 
 
-def run_trials(variants, recordings, client=None, jobs=0, alignment_skip=2.0, progress=False):
-    """The Trial results, recording-major and variant-minor (as ``kinfuse compare``)."""
+def run_trials(variants, recordings, client=None, jobs=0, alignment_skip=2.0, progress=False,
+               plugin_paths=None):
+    """The Trial results, recording-major and variant-minor (as ``kinfuse compare``).
+    ``plugin_paths``: extra plugin directories (made absolute, for the workers)."""
+    paths = [os.path.abspath(p) for p in _paths(plugin_paths)]
     if client is None:
         return _kinfuse.compare_threads(variants, recordings, int(jobs), float(alignment_skip),
-                                        bool(progress))
+                                        paths, bool(progress))
     from dask.distributed import as_completed  # only needed with a cluster
 
     tag = uuid.uuid4().hex[:8]
@@ -69,7 +72,8 @@ def run_trials(variants, recordings, client=None, jobs=0, alignment_skip=2.0, pr
     for r in recordings:
         for v in variants:
             key = f"kinfuse-compare-{r[0]}-{v[0]}-{tag}"
-            futures.append(client.submit(_job, v, r, float(alignment_skip), key=key, pure=False))
+            futures.append(client.submit(_job, v, r, float(alignment_skip), paths, key=key,
+                                         pure=False))
     if progress:
         total = len(futures)
         for done, future in enumerate(as_completed(futures), start=1):
@@ -89,7 +93,7 @@ def cost_frame(trials):
 
 def compare(variants, recordings, client=None, *, jobs=0, alignment_skip=2.0, out=None,
             markdown=None, report=False, title="kinfuse compare", errors="raise", cost=False,
-            progress=False):
+            progress=False, plugin_paths=None):
     """Runs every variant on every recording and scores it, as ``kinfuse compare``.
 
     ``variants`` maps a label to a topology file or ``(file, overrides)`` (overrides as for
@@ -98,7 +102,7 @@ def compare(variants, recordings, client=None, *, jobs=0, alignment_skip=2.0, ou
     ``client``, the jobs run on ``jobs`` threads (0 = all cores). With ``client`` (a
     ``dask.distributed.Client``), each recording x variant is one task, run and scored on a
     worker (which needs the kinfuse package and the files at the same absolute paths); only the
-    scores travel back.
+    scores travel back. ``plugin_paths``: extra plugin directories (``--plugin-path``).
 
     Returns metrics.csv's table as a DataFrame (``(metrics, cost)`` with ``cost=True``). With
     ``out=DIR`` also writes DIR/metrics.csv, DIR/cost.csv (and report.html with
@@ -111,7 +115,7 @@ def compare(variants, recordings, client=None, *, jobs=0, alignment_skip=2.0, ou
     vs = _variant_specs(variants)
     rs = _recording_specs(recordings)
     trials = run_trials(vs, rs, client=client, jobs=jobs, alignment_skip=alignment_skip,
-                        progress=progress)
+                        progress=progress, plugin_paths=plugin_paths)
     if out is not None:
         _kinfuse.write_compare_outputs(trials, os.fspath(out), os.fspath(markdown or ""),
                                        bool(report), title, "kinfuse.compare(...)")

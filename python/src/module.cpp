@@ -293,11 +293,14 @@ ke::RecordingSpec recording_of(const std::string& name, const std::string& path,
 
 using VariantTuple = std::tuple<std::string, std::string, std::vector<std::string>>;
 
-Trial compare_job_py(const VariantTuple& v, const VariantTuple& r, double skip) {
+Trial compare_job_py(const VariantTuple& v, const VariantTuple& r, double skip,
+                     const std::vector<std::string>& plugin_paths) {
   Trial t;
+  const auto paths = paths_of(plugin_paths);
   py::gil_scoped_release nogil;
   t.result = compare_job(variant_of(std::get<0>(v), std::get<1>(v), std::get<2>(v)),
-                         recording_of(std::get<0>(r), std::get<1>(r), std::get<2>(r)), skip);
+                         recording_of(std::get<0>(r), std::get<1>(r), std::get<2>(r)), skip,
+                         paths);
   return t;
 }
 
@@ -308,7 +311,9 @@ void print_done(const ke::TrialResult& r, std::size_t done, std::size_t total) {
 
 std::vector<Trial> compare_threads_py(const std::vector<VariantTuple>& variants,
                                       const std::vector<VariantTuple>& recordings, unsigned jobs,
-                                      double skip, bool progress) {
+                                      double skip, const std::vector<std::string>& plugin_paths,
+                                      bool progress) {
+  const auto paths = paths_of(plugin_paths);
   std::vector<ke::VariantSpec> vs;
   std::vector<ke::RecordingSpec> rs;
   for (const auto& v : variants)
@@ -320,7 +325,7 @@ std::vector<Trial> compare_threads_py(const std::vector<VariantTuple>& variants,
     py::gil_scoped_release nogil;
     const std::size_t total = vs.size() * rs.size();
     std::size_t done = 0;
-    results = compare_threads(vs, rs, jobs, skip, [&](const ke::TrialResult& r) {
+    results = compare_threads(vs, rs, jobs, skip, paths, [&](const ke::TrialResult& r) {
       if (progress) print_done(r, ++done, total);  // serialised by run_compare
     });
   }

@@ -247,21 +247,35 @@ std::pair<fs::path, fs::path> simulate_files(const RawParams& params, const fs::
   return {files.csv, files.description};
 }
 
-core::eval::TrialResult compare_job(const core::eval::VariantSpec& variant,
-                                    const core::eval::RecordingSpec& recording,
-                                    double alignment_skip_s) {
+namespace {
+
+/// The options every Python compare job shares: the caller's plugin directories, then the
+/// package's bundled ones (as run_inputs() adds them to a run).
+core::eval::CompareOptions compare_options(double alignment_skip_s,
+                                           const std::vector<fs::path>& extra) {
   core::eval::CompareOptions options;
   options.alignment_skip_s = alignment_skip_s;
-  return core::eval::run_trial(variant, recording, options);
+  options.plugin_paths = extra;
+  const fs::path bundled = bundled_plugin_dir();
+  if (!bundled.empty()) options.plugin_paths.push_back(bundled);
+  return options;
+}
+
+}  // namespace
+
+core::eval::TrialResult compare_job(const core::eval::VariantSpec& variant,
+                                    const core::eval::RecordingSpec& recording,
+                                    double alignment_skip_s, const std::vector<fs::path>& extra) {
+  return core::eval::run_trial(variant, recording, compare_options(alignment_skip_s, extra));
 }
 
 std::vector<core::eval::TrialResult> compare_threads(
     const std::vector<core::eval::VariantSpec>& variants,
     const std::vector<core::eval::RecordingSpec>& recordings, unsigned jobs,
-    double alignment_skip_s, std::function<void(const core::eval::TrialResult&)> on_done) {
-  core::eval::CompareOptions options;
+    double alignment_skip_s, const std::vector<fs::path>& extra,
+    std::function<void(const core::eval::TrialResult&)> on_done) {
+  core::eval::CompareOptions options = compare_options(alignment_skip_s, extra);
   options.jobs = jobs;
-  options.alignment_skip_s = alignment_skip_s;
   options.on_done = std::move(on_done);
   return core::eval::run_compare(variants, recordings, options);
 }

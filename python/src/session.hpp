@@ -103,14 +103,17 @@ std::pair<std::filesystem::path, std::filesystem::path> simulate_files(
     const std::vector<std::filesystem::path>& extra = {});
 
 /// One recording x variant job of `kinfuse compare`: run and scored where it is called.
+/// `extra` plugin directories come before the package's bundled ones (`--plugin-path`).
 core::eval::TrialResult compare_job(const core::eval::VariantSpec& variant,
                                     const core::eval::RecordingSpec& recording,
-                                    double alignment_skip_s);
+                                    double alignment_skip_s,
+                                    const std::vector<std::filesystem::path>& extra = {});
 /// All jobs on threads (`kinfuse compare --jobs`); results recording-major, variant-minor.
 std::vector<core::eval::TrialResult> compare_threads(
     const std::vector<core::eval::VariantSpec>& variants,
     const std::vector<core::eval::RecordingSpec>& recordings, unsigned jobs,
-    double alignment_skip_s, std::function<void(const core::eval::TrialResult&)> on_done);
+    double alignment_skip_s, const std::vector<std::filesystem::path>& extra,
+    std::function<void(const core::eval::TrialResult&)> on_done);
 
 /// The outputs `kinfuse compare --out DIR` writes: metrics.csv, cost.csv, optionally the
 /// Markdown summary (`-` = returned instead of written) and report.html. Returns the terminal

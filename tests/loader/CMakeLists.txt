@@ -188,6 +188,20 @@ if(TARGET kinfuse)
   set_tests_properties(cli_plugins_show_unknown_name_fails PROPERTIES WILL_FAIL TRUE)
   add_test(NAME cli_plugins_bad_option_fails COMMAND kinfuse plugins --no-such-option)
   set_tests_properties(cli_plugins_bad_option_fails PROPERTIES WILL_FAIL TRUE)
+  # compare --plugin-path: a driver and a filter found only in that directory run (one job),
+  # and the same compare without it names the directories it searched.
+  set(kft_compare_args compare --no-report
+      --variant g=${PROJECT_SOURCE_DIR}/configs/single_segment.yaml,*.filter=kft_gyro_filter
+      --recording ,driver.name=kft_constant_rate)
+  add_test(NAME cli_compare_plugin_path_runs_plugins_of_that_directory
+           COMMAND kinfuse ${kft_compare_args} --out ${CMAKE_CURRENT_BINARY_DIR}/work/cmp_pp
+                   --plugin-path ${KFT_PLUGIN_ROOT}/good)
+  set_tests_properties(cli_compare_plugin_path_runs_plugins_of_that_directory PROPERTIES
+    PASS_REGULAR_EXPRESSION "kft_constant_rate x g: 100 samples")
+  add_test(NAME cli_compare_without_plugin_path_names_the_directories_searched
+           COMMAND kinfuse ${kft_compare_args} --out ${CMAKE_CURRENT_BINARY_DIR}/work/cmp_nopp)
+  set_tests_properties(cli_compare_without_plugin_path_names_the_directories_searched PROPERTIES
+    PASS_REGULAR_EXPRESSION "no sensor driver named 'kft_constant_rate' .*searched: ")
   add_test(NAME cli_plugins_help COMMAND kinfuse plugins --help)
   set_tests_properties(cli_plugins_help PROPERTIES PASS_REGULAR_EXPRESSION "--plugin-path")
 endif()

@@ -2,6 +2,7 @@
 compare --scheduler`, against `kinfuse compare`'s metrics.csv."""
 
 import math
+import re
 import subprocess
 import sys
 
@@ -112,3 +113,16 @@ def test_a_recording_takes_its_description_as_on_the_command_line(walk, tmp_path
     same = kinfuse.compare({"ekf": LOWER_BODY}, [(walk, {"description": copy})])
     plain = kinfuse.compare({"ekf": LOWER_BODY}, [walk])
     pd.testing.assert_frame_equal(same, plain)
+
+
+def test_plugin_paths_are_searched_by_every_job(walk, tmp_path):
+    # plugin_paths= is `kinfuse compare --plugin-path`: the directory is searched (it is named in
+    # the error of a plugin found nowhere), on threads as on the command line.
+    mine = tmp_path / "my_plugins"
+    mine.mkdir()
+    bad = {"bad": (LOWER_BODY, ["*.filter=kalman9000"])}
+    with pytest.raises(kinfuse.CompareError, match="searched: .*" + re.escape(str(mine))):
+        kinfuse.compare(bad, [walk], plugin_paths=[mine])
+    with pytest.raises(kinfuse.CompareError) as info:
+        kinfuse.compare(bad, [walk])
+    assert str(mine) not in str(info.value)

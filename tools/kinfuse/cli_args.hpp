@@ -11,6 +11,11 @@
 
 namespace kinfuse::cli {
 
+/// The help of every command's `--plugin-path DIR` (run_assembly.hpp owns the search order).
+inline constexpr const char* kPluginPathHelp =
+    "extra plugin directory (repeatable; searched after $KINFUSE_PLUGIN_PATH and the topology's "
+    "plugin_paths; the first plugin of a name wins)";
+
 /// Parses argv[1..argc) against `opts` into `vm` and notifies it. `positional` (may be null: none
 /// allowed) names the positional arguments. Throws boost::program_options::error naming the
 /// offending argument; callers print it and exit 2.

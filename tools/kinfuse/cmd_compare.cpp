@@ -27,6 +27,7 @@ constexpr const char* kUsage =
     "usage: kinfuse compare --variant NAME=CONFIG[,key=value...] [--variant ...]\n"
     "                       --recording FILE[,key=value...] [--recording ...]\n"
     "                       --out DIR [--jobs N] [--markdown FILE] [--no-report]\n"
+    "                       [--plugin-path DIR]...\n"
     "                       [--score-skip S] [--window S]\n\n"
     "Runs every variant over every recording through the chain engine (in parallel, one job per\n"
     "recording x variant), scores joint angles against <joint>_ref_angle_{flex,add,rot}_deg and\n"
@@ -63,7 +64,7 @@ int cmd_compare(int argc, char** argv) {
   double skip = 2.0;
   bool no_report = false;
   std::string title = "kinfuse compare";
-  std::vector<std::string> driver_params;
+  std::vector<std::string> driver_params, plugin_paths;
   std::string driver_name;
   po::options_description opts(std::string(kUsage) + "override keys:\n" + core::override_help() +
                                "\noptions");
@@ -73,6 +74,7 @@ int cmd_compare(int argc, char** argv) {
       "else csv; a recording's driver.name=... wins)")(
       "driver-param", po::value(&driver_params)->value_name("KEY=VALUE")->composing(),
       "a driver parameter for every recording (repeatable)")(
+      "plugin-path", po::value(&plugin_paths)->value_name("DIR")->composing(), kPluginPathHelp)(
       "variant,v", po::value(&variant_texts)->composing(),
       "NAME=CONFIG[,key=value...]: a topology file and overrides (repeatable)")(
       "recording,r", po::value(&recording_texts)->composing(),
@@ -160,6 +162,7 @@ int cmd_compare(int argc, char** argv) {
   options.jobs = jobs;
   options.alignment_skip_s = skip;
   options.score_skip_s = score_skip;
+  options.plugin_paths.assign(plugin_paths.begin(), plugin_paths.end());
   options.window_s = window_s;
   if (!(window_s > 0.0) || !(score_skip >= 0.0)) {
     std::cerr << "kinfuse compare: --window must be > 0 and --score-skip >= 0 (got " << window_s

@@ -86,10 +86,8 @@ int cmd_run(int argc, char** argv) {
       "driver:, else csv)")(
       "driver-param", po::value(&driver_params)->value_name("KEY=VALUE")->composing(),
       "a parameter of the driver (repeatable; kinfuse plugins show NAME lists them)")(
-      "plugin-path", po::value(&plugin_paths)->value_name("DIR")->composing(),
-      "extra plugin directory (searched after $KINFUSE_PLUGIN_PATH and the topology's "
-      "plugin_paths; the first plugin of a name wins)")("quiet,q", po::bool_switch(&quiet),
-                                                        "no progress bar and no summary line");
+      "plugin-path", po::value(&plugin_paths)->value_name("DIR")->composing(), kPluginPathHelp)(
+      "quiet,q", po::bool_switch(&quiet), "no progress bar and no summary line");
   po::variables_map vm;
   const Command command("run", opts, print_help);
   if (const auto exit_code = command.parse(argc, argv, vm)) return *exit_code;

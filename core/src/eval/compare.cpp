@@ -462,6 +462,7 @@ TrialResult run_trial(const VariantSpec& variant, const RecordingSpec& recording
     inputs.recording = recording.path.string();
     inputs.recording_name = recording.name;
     inputs.description = recording.description;
+    inputs.plugin_paths = options.plugin_paths;
     inputs.overrides = variant.overrides;
     inputs.overrides.insert(inputs.overrides.end(), recording.overrides.begin(),
                             recording.overrides.end());

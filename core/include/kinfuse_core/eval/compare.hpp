@@ -159,6 +159,9 @@ struct CompareOptions {
   /// Length of the error windows, s (--window; default one minute as the paper's 1, 5, 10, 15
   /// MIN boxes). Every window of the trial is scored (window_label()).
   double window_s = 60.0;
+  /// Extra plugin directories for every job (--plugin-path; searched as run_assembly.hpp says:
+  /// after $KINFUSE_PLUGIN_PATH and the topology's `plugin_paths`, before the built-in ones).
+  std::vector<std::filesystem::path> plugin_paths;
   /// Called once per finished job (from the worker thread, serialised by a mutex).
   std::function<void(const TrialResult&)> on_done;
 };
