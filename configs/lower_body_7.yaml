@@ -26,9 +26,12 @@ startup:
                              # for all (see docs/configuration.md) (default per_segment); common
                              # here so the bent field at the feet never sets a start-up heading
 # Issue 12 (docs/joint_constraints.md): the feet and shanks, within half a metre of the floor,
-# do not use their magnetometers (`magnetometer: off`, withheld after start-up); their headings
-# come from the gyroscopes, the joint accelerations handed on (eqs 8-11) and the hinge
-# constraints of knees and ankles. The HAT and the thighs keep theirs. `--set
+# use their magnetometers only while the field agrees with the one the HAT and the thighs saw at
+# start-up (`magnetometer: auto`: heading, dip and norm of the field rotated to Earth with the
+# segment's prior orientation, section 3); while withheld their headings come from the
+# gyroscopes, the joint accelerations handed on (eqs 8-11) and the hinge constraints of knees and
+# ankles. The HAT and the thighs keep theirs (`use`: the trusted reference). `off` withholds a
+# field always (the default before, e.g. --set r_foot.magnetometer=off). `--set
 # '*.magnetometer=use' --set 'joints.*.constraint=none' --set startup.heading=per_segment`
 # gives the paper's chain (configs/lower_body_7_paper.yaml also has the paper's filters).
 # Magnetometer-free (docs/joint_constraints.md): --set '*.magnetometer=off' --set
@@ -68,7 +71,8 @@ segments:                    # configuration order = the RL walk order of the pa
       default_cop: [0.05, 0.0, 0.0]  # COP used when the insole sample is missing, m (default 0)
     filter: model_ekf        # Filter plugin: the paper's EKF
     filter_params: {}        # its own parameters, over filter_defaults (above)
-    magnetometer: off        # withheld after start-up (issue 12; default use)
+    magnetometer: auto       # used while its field agrees with the trusted ones (issue 12;
+                             # use (default) | off | auto)
   - name: r_shank
     imu: r_shank
     model: rigid             # rigid segment, no ground contact
@@ -79,7 +83,8 @@ segments:                    # configuration order = the RL walk order of the pa
         r_ankle: [-0.02, -0.238, -0.05]
     filter: model_ekf
     filter_params: {}
-    magnetometer: off        # withheld after start-up (issue 12; default use)
+    magnetometer: auto       # used while its field agrees with the trusted ones (issue 12;
+                             # use (default) | off | auto)
   - name: r_thigh
     imu: r_thigh
     model: rigid
@@ -120,7 +125,8 @@ segments:                    # configuration order = the RL walk order of the pa
         l_ankle: [-0.02, -0.238, 0.05]
     filter: model_ekf
     filter_params: {}
-    magnetometer: off        # withheld after start-up (issue 12; default use)
+    magnetometer: auto       # used while its field agrees with the trusted ones (issue 12;
+                             # use (default) | off | auto)
   - name: l_foot
     imu: l_foot
     insole: l_insole
@@ -134,7 +140,8 @@ segments:                    # configuration order = the RL walk order of the pa
       default_cop: [0.05, 0.0, 0.0]
     filter: model_ekf
     filter_params: {}
-    magnetometer: off        # withheld after start-up (issue 12; default use)
+    magnetometer: auto       # used while its field agrees with the trusted ones (issue 12;
+                             # use (default) | off | auto)
 
 joints:                      # each joint's centre is the point of that name in both segments
   - name: r_ankle

@@ -2,8 +2,10 @@
 // configs/lower_body_7.yaml with every joint unconstrained (`joints.*.constraint=none`, the
 // paper's chain) and with hinge knees and ankles, spherical hips and the feet's magnetometers
 // withheld (docs/joint_constraints.md), in the same run; `default_config` is the file as it
-// stands (hinges, feet and shanks without magnetometer), `hinge_every_step` the default with
+// stands (hinges, feet and shanks `magnetometer: auto`), `hinge_every_step` the default with
 // the hinge corrections fused every step (`update_interval=0`, as before the decimation).
+// `mag_auto_every_segment`: the default with `magnetometer: auto` on every segment;
+// `mag_off_feet_shanks`: the default before (feet and shanks `off`, no field test).
 // Target: constrained <= 1.5x unconstrained.
 #include "chain_step_loop.hpp"
 
@@ -28,6 +30,13 @@ const std::vector<std::string> kEveryStep = {"joints.r_knee.constraint_params.up
 BENCHMARK_CAPTURE(chain_step, hinge_knees_ankles, kHinges)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(chain_step, default_config, kDefault)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(chain_step, hinge_every_step, kEveryStep)->Unit(benchmark::kMicrosecond);
+// `magnetometer: auto` (docs/joint_constraints.md section 3): every segment's field tested each
+// step against the trusted segments' before it is handed on (hinges as the default).
+const std::vector<std::string> kAutoAll = {"*.magnetometer=auto"};
+const std::vector<std::string> kOffLow = {"r_foot.magnetometer=off", "l_foot.magnetometer=off",
+                                          "r_shank.magnetometer=off", "l_shank.magnetometer=off"};
+BENCHMARK_CAPTURE(chain_step, mag_auto_every_segment, kAutoAll)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(chain_step, mag_off_feet_shanks, kOffLow)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

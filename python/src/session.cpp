@@ -50,6 +50,8 @@ class TableSink final : public core::OutputSink {
     table.root.reserve(expected_);
     table.no_load.reserve(expected_);
     for (std::size_t s = 0; s < segments_; ++s) table.segments.push_back(chain.segment_name(s));
+    for (std::size_t s = 0; s < segments_; ++s)  // `magnetometer: auto` (issue 12)
+      if (chain.topology().segments[s].magnetometer == "auto") mag_auto_.push_back(s);
   }
   void write(const core::ChainOutput& out) override {
     auto& v = table.values;
@@ -77,12 +79,14 @@ class TableSink final : public core::OutputSink {
       v[c++].push_back(k.excitation);
       v[c++].push_back(k.flagged ? 1.0 : 0.0);
     }
+    for (std::size_t s : mag_auto_) v[c++].push_back(out.mag_used[s] ? 1.0 : 0.0);
   }
   EstimatesTable table;
 
  private:
   std::size_t expected_;
   std::size_t segments_ = 0, joints_ = 0;
+  std::vector<std::size_t> mag_auto_;  ///< segments with `magnetometer: auto`
 };
 
 /// DataErrors of the configuration phase become ConfigErrors (same message).

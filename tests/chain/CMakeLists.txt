@@ -16,7 +16,7 @@ target_include_directories(kinfuse_chain_test_plugins PRIVATE ${CMAKE_CURRENT_SO
 set(chain_plugin_targets kinfuse_filters kinfuse_segments kinfuse_switching kinfuse_csv_driver)
 
 add_executable(test_chain_engine test_topology.cpp test_propagation.cpp test_writers_run.cpp
-  test_joint_constraints.cpp)
+  test_joint_constraints.cpp test_mag_auto.cpp)
 target_include_directories(test_chain_engine PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(test_chain_engine PRIVATE kinfuse_core GTest::gtest_main)
 target_compile_definitions(test_chain_engine PRIVATE

@@ -13,9 +13,11 @@
 namespace kinfuse::core {
 namespace {
 
-TEST(StepAllocation, SevenSegmentChainStepAllocatesNothing) {
+/// Steps the 7-segment chain with `overrides` over 500 synthetic frames; expects no allocation.
+void expect_steps_allocate_nothing(const std::vector<std::string>& overrides) {
   TopologyRequest req;
   req.topology = std::string(KINFUSE_SOURCE_DIR) + "/configs/lower_body_7.yaml";
+  req.overrides = overrides;
   const Topology topology = assemble_topology(req);
   RecordingLayout layout;
   for (const auto& s : topology.segments) layout.imu_sources.push_back(s.imu);
@@ -55,6 +57,15 @@ TEST(StepAllocation, SevenSegmentChainStepAllocatesNothing) {
   }
   EXPECT_EQ(kinfuse::testing::allocation_count() - before, 0);
   EXPECT_GE(switches, 2u);  // the walk order changed on the way (both roots were used)
+}
+
+TEST(StepAllocation, SevenSegmentChainStepAllocatesNothing) {
+  expect_steps_allocate_nothing({});
+}
+
+TEST(StepAllocation, SevenSegmentChainStepWithAutomaticMagnetometersAllocatesNothing) {
+  // `magnetometer: auto` on every segment: the field test and the covariance reads in the step.
+  expect_steps_allocate_nothing({"*.magnetometer=auto"});
 }
 
 }  // namespace

@@ -60,7 +60,10 @@ struct ChainOutput {
   std::vector<Vec3> r1;                ///< per segment: S_r1 it received (eq 2 / eq 28), m
   std::vector<Vec3> joint_angles;      ///< per joint: [flexion, adduction, rotation], clinical, rad
   std::vector<JointConstraintDiagnostics> constraints;  ///< per joint (inactive: no constraint)
-  int root = 0;                                         ///< segment index of the root in use
+  /// per segment: 1 when its magnetometer was handed to the filter this step (`use`: always;
+  /// `off`: never; `auto`: the engine's field test, docs/joint_constraints.md section 3)
+  std::vector<std::uint8_t> mag_used;
+  int root = 0;                ///< segment index of the root in use
   std::string_view root_name;  ///< its name (points into the Chain: valid while it lives)
   bool no_load = false;        ///< no loaded foot: the root is the policy's guess
   bool switched = false;       ///< the root changed at this step

@@ -9,9 +9,13 @@
 #include "joint_constraint.hpp"
 #include "kinfuse/errors.hpp"
 #include "kinfuse/kinematics.hpp"
+#include "mag_gate.hpp"
 
 namespace kinfuse::core {
 namespace {
+
+/// A segment's `magnetometer:` (topology.hpp).
+constexpr std::uint8_t kMagUse = 0, kMagOff = 1, kMagAuto = 2;
 
 std::string where_of(const std::string& where) {
   return where.empty() ? "" : " (" + where + ")";
@@ -121,10 +125,15 @@ struct Chain::Impl {
   std::vector<SegmentRuntime> segments;
   std::vector<FilterGuard> guards;  ///< per segment: range screen and restart (filter_guard.hpp)
   std::vector<JointRuntime> joints;
-  std::vector<ConstraintRuntime> constraints;  ///< joints with a constraint, configuration order
-  std::vector<std::uint8_t> mag_off;           ///< per segment: magnetometer withheld
-  std::vector<std::size_t> candidates;         ///< segment index of each root candidate
-  std::vector<std::vector<WalkStep>> walks;    ///< one per candidate
+  std::vector<ConstraintRuntime> constraints;    ///< joints with a constraint, configuration order
+  std::vector<std::uint8_t> mag_mode;            ///< per segment: kMagUse, kMagOff or kMagAuto
+  std::vector<MagGateState> mag_gates;           ///< per segment (auto only): the field test
+  std::vector<OrientationCorrectable*> mag_cov;  ///< per segment (auto): covariance, or nullptr
+  std::vector<std::uint8_t> mag_reference;       ///< per segment: one of the trusted (reference)
+  MagGateSettings mag_settings;
+  MagReference mag_ref;                      ///< the trusted segments' Earth field at start-up
+  std::vector<std::size_t> candidates;       ///< segment index of each root candidate
+  std::vector<std::vector<WalkStep>> walks;  ///< one per candidate
   std::shared_ptr<SwitchingPolicy> policy;
   std::vector<double> loads;  ///< per candidate, refilled each step
   ChainOutput out;
@@ -136,6 +145,7 @@ struct Chain::Impl {
   void build_joints();
   void build_walks();
   void build_constraints();
+  void build_mag_reference_set();
   void apply_constraints(double dt);
   void step_segment(const WalkStep& w, const Frame& frame, double dt);
   [[noreturn]] void bad_root(const RootDecision& d, double t) const;
@@ -207,10 +217,15 @@ void Chain::Impl::build_joints() {
 }
 
 void Chain::Impl::build_constraints() {
-  mag_off.assign(segments.size(), 0);
+  mag_mode.assign(segments.size(), kMagUse);
+  mag_cov.assign(segments.size(), nullptr);
+  mag_gates.assign(segments.size(), mag_gate_start(mag_settings));
   for (std::size_t s = 0; s < segments.size(); ++s) {
-    mag_off[s] = topology.segments[s].magnetometer == "off" ? 1 : 0;
+    const std::string& m = topology.segments[s].magnetometer;
+    mag_mode[s] = m == "off" ? kMagOff : m == "auto" ? kMagAuto : kMagUse;
+    if (mag_mode[s] == kMagAuto) mag_cov[s] = orientation_correction(*segments[s].filter);
   }
+  build_mag_reference_set();
   for (std::size_t j = 0; j < topology.joints.size(); ++j) {
     const JointSpec& spec = topology.joints[j];
     if (spec.constraint == "none") continue;
@@ -236,6 +251,44 @@ void Chain::Impl::build_constraints() {
       (void)validate(owner, {}, spec.constraint_params);  // spherical: no parameters
     }
     constraints.push_back(c);
+  }
+}
+
+void Chain::Impl::build_mag_reference_set() {
+  // The trusted segments whose start-up field is the reference of every `auto` segment: those
+  // with `magnetometer: use`; without any, the auto segments farthest (in joints) from the
+  // nearest root candidate, i.e. the highest above the ground contact (the HAT of the lower
+  // body), where a floor's field is least bent.
+  mag_reference.assign(segments.size(), 0);
+  bool any_auto = false, any_use = false;
+  for (std::size_t s = 0; s < segments.size(); ++s) {
+    any_auto = any_auto || mag_mode[s] == kMagAuto;
+    any_use = any_use || mag_mode[s] == kMagUse;
+  }
+  if (!any_auto) return;
+  if (any_use) {
+    for (std::size_t s = 0; s < segments.size(); ++s) mag_reference[s] = mag_mode[s] == kMagUse;
+    return;
+  }
+  const std::size_t n = segments.size();
+  std::vector<std::size_t> depth(n, n + 1), queue(candidates.begin(), candidates.end());
+  for (std::size_t c : candidates) depth[c] = 0;
+  for (std::size_t k = 0; k < queue.size(); ++k) {
+    const std::size_t cur = queue[k];
+    for (const JointRuntime& j : joints) {
+      const auto p = static_cast<std::size_t>(j.proximal), d = static_cast<std::size_t>(j.distal);
+      const std::size_t next = p == cur ? d : d == cur ? p : n;
+      if (next == n || depth[next] <= depth[cur] + 1) continue;
+      depth[next] = depth[cur] + 1;
+      queue.push_back(next);
+    }
+  }
+  std::size_t top = 0;
+  for (std::size_t s = 0; s < n; ++s) {
+    if (mag_mode[s] == kMagAuto && depth[s] <= n) top = std::max(top, depth[s]);
+  }
+  for (std::size_t s = 0; s < n; ++s) {
+    mag_reference[s] = mag_mode[s] == kMagAuto && depth[s] == top ? 1 : 0;
   }
 }
 
@@ -324,7 +377,32 @@ void Chain::Impl::step_segment(const WalkStep& w, const Frame& frame, double dt)
   // eqs 3-5: IMU frame -> segment frame (NaN stays NaN: the filter rejects it)
   in.gyr = rotate(rt.q_si, imu.gyr);
   in.acc = rotate(rt.q_si, imu.acc);
-  in.mag = mag_off[s] ? Vec3(kMissing, kMissing, kMissing) : rotate(rt.q_si, imu.mag);
+  in.mag = rotate(rt.q_si, imu.mag);
+  if (mag_mode[s] == kMagOff) {
+    in.mag = Vec3(kMissing, kMissing, kMissing);
+  } else if (mag_mode[s] == kMagAuto) {
+    // The field test (mag_gate.hpp) with the prior: the last posterior (after the constraints)
+    // advanced by this sample's rate. The filter's covariance is read every
+    // covariance_interval (it changes slowly).
+    MagGateState& g = mag_gates[s];
+    g.since_covariance -= dt;
+    if (g.since_covariance < 0.0) {
+      g.since_covariance += mag_settings.covariance_interval;
+      if (g.since_covariance < 0.0) g.since_covariance = mag_settings.covariance_interval;
+      if (mag_cov[s] != nullptr) {
+        const Mat3 cov = mag_cov[s]->orientation_covariance();
+        g.var_heading = std::max(0.0, cov(1, 1));
+        g.var_tilt = std::max(0.0, 0.5 * (cov(0, 0) + cov(2, 2)));
+      } else {
+        g.var_heading = g.var_tilt = mag_settings.filter_std * mag_settings.filter_std;
+      }
+    }
+    const Quat prior = advance(out.segments[s].q, in.gyr, dt);
+    if (!mag_gate_update(mag_settings, mag_ref, prior, in.mag, dt, &g)) {
+      in.mag = Vec3(kMissing, kMissing, kMissing);
+    }
+  }
+  out.mag_used[s] = all_finite(in.mag) ? 1 : 0;
   if (w.parent < 0) {
     if (w.entry.is_contact()) {
       in.a1_earth = Vec3::Zero();  // eq 27: the contact point does not accelerate
@@ -373,6 +451,7 @@ Chain::Chain(const Topology& topology, const RecordingLayout& layout, PluginLoad
   m.out.r1.assign(n, Vec3::Zero());
   m.out.joint_angles.assign(m.joints.size(), Vec3::Zero());
   m.out.constraints.assign(m.joints.size(), JointConstraintDiagnostics{});
+  m.out.mag_used.assign(n, 0);
   for (const ConstraintRuntime& c : m.constraints) m.out.constraints[c.joint].active = c.hinge;
   m.out.root = static_cast<int>(m.candidates.front());
   m.out.root_name = m.topology.segments[m.candidates.front()].name;
@@ -509,7 +588,7 @@ void Chain::initialise(const std::vector<StillPeriod>& still, double t_previous)
     const Quat heading = own_startup(ref) * forward_startup(ref.acc, axis).conjugate();
     for (StillPeriod& p : periods) p.q0 = (heading * forward_startup(p.acc, axis)).normalized();
   }
-  for (std::size_t s = 0; s < periods.size(); ++s) {
+  auto start = [&](std::size_t s) {
     try {
       m.segments[s].filter->initialise(periods[s]);
     } catch (const Error& e) {
@@ -518,6 +597,55 @@ void Chain::initialise(const std::vector<StillPeriod>& still, double t_previous)
                       ": start-up failed: " + e.what());
     }
     m.out.segments[s] = m.segments[s].filter->estimate();
+  };
+  // `magnetometer: auto` (mag_gate.hpp): the trusted segments start first; their start-up
+  // fields in Earth (eq 12, B_E = q(0) S_B(0)) averaged are the reference. Every other auto
+  // segment starts with the first trusted segment's heading (as HeadingPolicy::kCommon does,
+  // unless that already set its q0) and with the reference as its Earth field (its still
+  // field replaced by the reference seen from its start-up orientation), so that a field bent
+  // at its start-up place sets neither its heading nor its filter's Earth field.
+  const bool any_auto =
+      std::find(m.mag_mode.begin(), m.mag_mode.end(), kMagAuto) != m.mag_mode.end();
+  std::vector<std::uint8_t> started(periods.size(), 0);
+  if (any_auto) {
+    Vec3 sum = Vec3::Zero();
+    int count = 0, first = -1;
+    for (std::size_t s = 0; s < periods.size(); ++s) {
+      if (!m.mag_reference[s]) continue;
+      start(s);
+      started[s] = 1;
+      if (first < 0) first = static_cast<int>(s);
+      if (all_finite(periods[s].mag)) {
+        sum += rotate(m.out.segments[s].q, periods[s].mag);
+        ++count;
+      }
+    }
+    m.mag_ref = count > 0 ? mag_reference(sum / count) : MagReference{};
+    const int axis = common_forward_axis(still);
+    for (std::size_t s = 0; s < periods.size(); ++s) {
+      if (started[s] || m.mag_mode[s] != kMagAuto) continue;
+      StillPeriod& p = periods[s];
+      if (!p.q0.has_value() && first >= 0) {
+        const auto f = static_cast<std::size_t>(first);
+        const Quat heading =
+            m.out.segments[f].q * forward_startup(periods[f].acc, axis).conjugate();
+        p.q0 = (heading * forward_startup(p.acc, axis)).normalized();
+      }
+      // A start-up field that agrees with the reference is kept (it carries the segment's own
+      // sensor errors, which its filter's Earth field then absorbs, as with `use`); one that
+      // does not (bent where the segment stood) is replaced by the reference.
+      if (m.mag_ref.valid && p.q0.has_value() && all_finite(p.mag) &&
+          !mag_startup_consistent(m.mag_settings, m.mag_ref, rotate(*p.q0, p.mag))) {
+        p.mag = rotate_inverse(*p.q0, m.mag_ref.field);
+      }
+    }
+  }
+  for (std::size_t s = 0; s < periods.size(); ++s) {
+    if (!started[s]) start(s);
+  }
+  for (std::size_t s = 0; s < m.segments.size(); ++s) {
+    m.mag_gates[s] = mag_gate_start(m.mag_settings);
+    m.out.mag_used[s] = m.mag_mode[s] == kMagUse ? 1 : 0;
   }
   for (std::size_t j = 0; j < m.joints.size(); ++j) {
     const JointRuntime& jr = m.joints[j];

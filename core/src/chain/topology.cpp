@@ -204,7 +204,8 @@ const SegmentField kSegmentFields[] = {
      nullptr,
      &SegmentSpec::filter_params},
     {{"magnetometer", SegmentKeyType::kText,
-      "use (default) | off: withhold the magnetometer after start-up (joint constraints)"},
+      "use (default) | off: withhold the magnetometer after start-up | auto: hand it on while "
+      "its field agrees with the trusted segments' (docs/joint_constraints.md)"},
      &SegmentSpec::magnetometer},
 };
 
@@ -765,8 +766,10 @@ void check_topology(const Topology& t) {
     }
     if (s.model.empty()) throw DataError(seg + " has no `model:` (rigid, foot, pivot, ...)");
     if (s.filter.empty()) throw DataError(seg + " has no `filter:` (model_ekf, ...)");
-    if (!s.magnetometer.empty() && s.magnetometer != "use" && s.magnetometer != "off") {
-      throw DataError(seg + ": magnetometer must be use or off, got '" + s.magnetometer + "'");
+    if (!s.magnetometer.empty() && s.magnetometer != "use" && s.magnetometer != "off" &&
+        s.magnetometer != "auto") {
+      throw DataError(seg + ": magnetometer must be use, off or auto, got '" + s.magnetometer +
+                      "'");
     }
   }
   // Joints: unique names, two distinct known ends, no cycle (union-find over the segments).

@@ -511,6 +511,7 @@ TrialResult run_trial(const VariantSpec& variant, const RecordingSpec& recording
       pending.push_back(std::move(row));
     });
     std::vector<std::array<double, 5>> constraint_sums(chain.joint_count());  // issue 12
+    std::vector<double> mag_used_steps(chain.segment_count(), 0.0);
     FunctionSink sink([&](const ChainOutput& out) {
       plausibility.write(out);
       for (std::size_t j = 0; j < out.constraints.size(); ++j) {
@@ -522,6 +523,7 @@ TrialResult run_trial(const VariantSpec& variant, const RecordingSpec& recording
         a[3] += c.flagged ? 1.0 : 0.0;
         a[4] += 1.0;
       }
+      for (std::size_t s = 0; s < out.mag_used.size(); ++s) mag_used_steps[s] += out.mag_used[s];
       if (pending.empty())
         throw UsageError("compare: an output without a frame read before it (t = " +
                          std::to_string(out.t) + " s)");
@@ -562,6 +564,11 @@ TrialResult run_trial(const VariantSpec& variant, const RecordingSpec& recording
       cs.active_fraction = a[1] / a[4];
       cs.flagged_fraction = a[3] / a[4];
       res.constraints.push_back(cs);
+    }
+    for (std::size_t s = 0; s < chain.segment_count(); ++s) {
+      if (chain.topology().segments[s].magnetometer != "auto" || outputs == 0) continue;
+      res.magnetometers.push_back(
+          {chain.segment_name(s), mag_used_steps[s] / static_cast<double>(outputs)});
     }
     if (!pending.empty() || outputs == 0)
       throw UsageError("compare: " + std::to_string(detector.frames()) + " frames read but " +

@@ -614,6 +614,19 @@ std::string recording_tables(const std::string& recording,
     }
     h << "</table>\n";
   }
+  bool any_auto = false;  // issue 12: `magnetometer: auto` segments
+  for (const auto* r : rows) any_auto = any_auto || !r->magnetometers.empty();
+  if (any_auto) {
+    h << "<h3>Magnetometer use (auto)</h3>\n<table><tr><th>variant</th><th>segment</th>"
+         "<th>field used (% of steps)</th></tr>\n";
+    for (const auto* r : rows) {
+      for (const MagnetometerSummary& m : r->magnetometers) {
+        h << "<tr><td>" << html_escape(r->variant) << "</td><td>" << html_escape(m.segment)
+          << "</td><td>" << cell(100.0 * m.used_fraction, 1) << "</td></tr>\n";
+      }
+    }
+    h << "</table>\n";
+  }
   return h.str();
 }
 

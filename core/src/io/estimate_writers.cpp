@@ -85,6 +85,11 @@ std::vector<std::string> EstimateCsvWriter::columns(const Chain& chain) {
       cols.push_back(chain.joint_name(j) + c);
     }
   }
+  for (std::size_t s = 0; s < chain.segment_count(); ++s) {  // magnetometer: auto (issue 12)
+    if (chain.topology().segments[s].magnetometer == "auto") {
+      cols.push_back(chain.segment_name(s) + "_mag_used");
+    }
+  }
   return cols;
 }
 
@@ -129,6 +134,10 @@ void EstimateCsvWriter::write(const ChainOutput& out) {
     std::fputc(',', f);
     put_number(f, c.excitation);
     std::fputs(c.flagged ? ",1" : ",0", f);
+  }
+  for (std::size_t s = 0; s < out.mag_used.size(); ++s) {
+    if (chain_->topology().segments[s].magnetometer != "auto") continue;
+    std::fputs(out.mag_used[s] ? ",1" : ",0", f);
   }
   std::fputc('\n', f);
 }

@@ -125,6 +125,12 @@ struct ConstraintSummary {
   double flagged_fraction = 0.0;  ///< share of the steps with the axis flagged
 };
 
+/// One `magnetometer: auto` segment over a run (issue 12, docs/joint_constraints.md section 3).
+struct MagnetometerSummary {
+  std::string segment;
+  double used_fraction = 0.0;  ///< share of the steps whose field was handed to the filter
+};
+
 struct TrialResult {
   std::string recording, variant;
   std::string error;                ///< non-empty when the run failed (then nothing else is set)
@@ -145,6 +151,8 @@ struct TrialResult {
   std::vector<BlandAltman> bland_altman;       ///< per scored joint
   std::vector<std::string> warnings;           ///< plausibility warnings (plausibility.hpp)
   std::vector<ConstraintSummary> constraints;  ///< hinge joints only (none: no constraints)
+  /// `magnetometer: auto` segments only (none: no auto segment)
+  std::vector<MagnetometerSummary> magnetometers;
 };
 
 /// Options of run_compare().

@@ -1,0 +1,80 @@
+// `magnetometer: auto` (issue 12 item 2; docs/joint_constraints.md section 3): the engine decides
+// per segment and sample whether the segment's field is handed to its filter. The field measured
+// in the segment frame is rotated to Earth with the segment's prior orientation (the previous
+// posterior advanced by this sample's gyroscope) and compared with the Earth field that the
+// chain's trusted segments saw at start-up: its horizontal direction (the heading test, the one
+// the filters' own norm/dip detector lacks), its dip and its norm. A field off by more than the
+// gate is withheld at once; it is handed on again only after it has been consistent for
+// `clear_time`. While withheld the segment's heading comes from the constraints and the
+// acceleration hand-on, so the test does not depend on the field it judges.
+#pragma once
+
+#include "kinfuse/types.hpp"
+
+namespace kinfuse::core {
+
+/// The gate's constants. Every gate is `gate_sigmas` standard deviations of what a consistent
+/// field may differ by: the filter's own orientation uncertainty (its orientation_covariance(),
+/// or `filter_std` for a filter without it), the sensor noise after the smoothing, and
+/// `model_std` for what the reference itself carries (the trusted segments' heading error, the
+/// relative heading error between segments the hinges leave, mounting).
+struct MagGateSettings {
+  double gate_sigmas = 3.0;  ///< gates in standard deviations
+  double noise_rel = 0.01;   ///< per-sample field noise / |B| (MEMS: 0.1-0.5 uT of ~50 uT)
+  double scale_std = 0.02;   ///< relative norm mismatch between calibrated magnetometers
+  double model_std = 2.0 * M_PI / 180;   ///< rad: reference and relative-heading error, 1 sigma
+  double filter_std = 2.0 * M_PI / 180;  ///< rad: heading/tilt sigma of a filter without covariance
+  double gate_max = 20.0 * M_PI / 180;   ///< rad: the angle gates never open wider
+  double smooth_time = 0.1;              ///< s: first-order smoothing of the deviations
+  double clear_time = 3.0;               ///< s: consistent this long before the field is used again
+  double covariance_interval = 0.1;      ///< s: the filter's covariance is read this often
+};
+
+/// The Earth field the trusted segments saw at start-up (in the chain's common Earth frame).
+struct MagReference {
+  bool valid = false;
+  Vec3 field = Vec3::Zero();  ///< E_B, unit of the samples
+  double norm = 0.0;          ///< |E_B|
+  double dip = 0.0;           ///< rad, below the horizontal (positive downwards, Earth Y up)
+  double hx = 0.0, hz = 0.0;  ///< unit horizontal direction (Earth X, Z)
+  double horizontal = 0.0;    ///< |horizontal part| / |E_B|
+};
+
+/// The reference from a field E_B (invalid for a zero or non-finite one, or a vertical field).
+MagReference mag_reference(const Vec3& field_earth);
+
+/// One auto segment's running state.
+struct MagGateState {
+  bool used = false;              ///< decision of the last sample
+  double consistent_time = 0.0;   ///< s the field has been consistent while withheld
+  double heading = 0.0;           ///< smoothed heading deviation from the reference, rad
+  double dip = 0.0;               ///< smoothed dip deviation, rad
+  double norm = 0.0;              ///< smoothed relative norm deviation, 1
+  double var_heading = 0.0;       ///< the filter's heading variance (Earth Y), rad^2
+  double var_tilt = 0.0;          ///< the filter's mean tilt variance (Earth X, Z), rad^2
+  double since_covariance = 0.0;  ///< s since the covariance was read (<0: read now)
+  bool started = false;           ///< the smoothing has its first sample
+};
+
+/// The state at start-up: withheld, covariance due, no sample yet.
+MagGateState mag_gate_start(const MagGateSettings& s);
+
+/// Tests one field sample `mag` (segment frame) with the prior orientation `q_prior` (E_q) and
+/// updates `state`; returns whether the sample may be handed to the filter. A non-finite sample
+/// leaves the state unchanged (returns false: there is nothing to hand on). No allocation.
+bool mag_gate_update(const MagGateSettings& s, const MagReference& ref, const Quat& q_prior,
+                     const Vec3& mag, double dt, MagGateState* state);
+
+/// Whether a start-up field `field_earth` (Earth frame, rotated with the start-up orientation)
+/// agrees with the reference to the level of the sensors' calibration (`gate_sigmas` x
+/// `scale_std` in heading, dip and relative norm: 3.4 deg, 6 %). Such a field is kept as the
+/// filter's Earth field (it carries the segment's own sensor errors); one farther off was bent
+/// where the segment stood, or the segment's start-up heading is not the common one (toe-out),
+/// and the reference replaces it.
+bool mag_startup_consistent(const MagGateSettings& s, const MagReference& ref,
+                            const Vec3& field_earth);
+
+/// The prior orientation: E_q advanced by the segment-frame rate `gyr` over dt (first order).
+Quat advance(const Quat& q, const Vec3& gyr, double dt);
+
+}  // namespace kinfuse::core
