@@ -77,7 +77,8 @@ struct SegmentSpec {
   RawParams filter_params;  ///< that plugin's parameters
   /// `magnetometer:` "" or "use" (default): the filter gets the magnetometer; "off": the engine
   /// withholds it after start-up (it is still averaged for eqs 12-13), so the segment's heading
-  /// comes from the gyroscope and the joint constraints (docs/joint_constraints.md).
+  /// comes from the gyroscope and the joint constraints; "auto": the engine hands it on only
+  /// while the field agrees with the trusted segments' (docs/joint_constraints.md section 3).
   std::string magnetometer;
   std::string where;         ///< origin of the entry, "file:line:column"
   std::string model_where;   ///< origin of the `model:` value (file:line, or the --set), if any
