@@ -14,6 +14,7 @@
 #include "kinfuse/errors.hpp"
 #include "kinfuse_core/chain.hpp"
 #include "kinfuse_core/config.hpp"
+#include "kinfuse_core/estimate_writers.hpp"
 #include "kinfuse_core/topology.hpp"
 
 namespace kinfuse::core {
@@ -190,6 +191,29 @@ TEST(MagnetometerAuto, FieldBentWhereTheSegmentStartsIsNotTakenAsItsEarthField) 
   EXPECT_GT(use.last_error, 10.0 * kDeg);
   EXPECT_LT(aut.last_error, homogeneous.last_error + 0.5 * kDeg);
   EXPECT_GT(aut.used_share, 0.9);
+}
+
+TEST(MagnetometerAuto, EstimateCsvHasAMagUsedColumnPerAutoSegmentOnly) {
+  auto columns = [](const std::string& shank, const std::string& thigh) {
+    const Topology t = parse_topology(parse_config_text(knee_topology(shank, thigh), "k"));
+    check_topology(t);
+    RecordingLayout layout;
+    layout.imu_sources = {"i0", "i1"};
+    PluginLoader loader{{KINFUSE_CHAIN_TEST_PLUGIN_DIR, KINFUSE_PLUGIN_OUTPUT_DIR}};
+    Chain chain(t, layout, loader);
+    return EstimateCsvWriter::columns(chain);
+  };
+  const std::vector<std::string> off = columns("off", "use");
+  const std::vector<std::string> use = columns("use", "use");
+  const std::vector<std::string> one = columns("auto", "use");
+  const std::vector<std::string> both = columns("auto", "auto");
+  EXPECT_EQ(off, use);  // without auto segments: exactly the columns of before
+  for (const std::string& c : use) EXPECT_EQ(c.find("_mag_used"), std::string::npos) << c;
+  ASSERT_EQ(one.size(), use.size() + 1);
+  EXPECT_EQ(one.back(), "s0_mag_used");
+  ASSERT_EQ(both.size(), use.size() + 2);
+  EXPECT_EQ(both[both.size() - 2], "s0_mag_used");
+  EXPECT_EQ(both.back(), "s1_mag_used");
 }
 
 TEST(MagnetometerAuto, BadMagnetometerValueIsAnErrorNamingTheKeyAndSegment) {
