@@ -82,19 +82,48 @@ TEST(Calibrate, RecoversMountingWithin2DegAndLeverArmsWithin2cmWithoutSoftTissue
   }
 }
 
+// Without soft tissue the hinge axes stay (the mounting is rigid), also where the standing
+// field is the HAT's, and the HAT's heading in a gait-lab field (bent by tens of degrees at the
+// feet, little at the thighs) comes from the segments whose standing field agrees with its own
+// in norm and dip (the thighs), not from the hips' dominant flexion axis (which pelvic rotation
+// biases: 2.5-4.6 deg on seeds 1-3 before): measured 0.2-1.2 deg.
+TEST(Calibrate, InAGaitLabFieldTheHatHeadingComesFromTheThighsFieldWithin2Deg) {
+  for (std::uint64_t seed : {1, 2}) {
+    sim::WalkConfig c = walk(2.0, 10.0, 0.03, 0.0, seed);
+    c.field = sim::FieldKind::kGaitLab;
+    sim::Walker w(c);
+    const auto in = make_input(w);
+    const auto r = core::calib::calibrate(in);
+    expect_all_but_hat_lever_arms(r);
+    const Errors e = errors(w, in, r);
+    EXPECT_LT(e.max_q_deg, 2.0) << "seed " << seed;
+    const auto* hat = report(r, "hat", "heading");
+    ASSERT_NE(hat, nullptr);
+    EXPECT_NE(hat->method.find("agrees with this segment's in norm and dip"), std::string::npos)
+        << hat->method;
+    for (const char* seg : {"r_foot", "l_foot", "r_shank", "l_thigh"})
+      EXPECT_NE(report(r, seg, "heading")->method.find("hinge axis"), std::string::npos) << seg;
+    bool noted = false;
+    for (const auto& n : r.notes)
+      noted = noted || n.find("field unlike the HAT's") != std::string::npos;
+    EXPECT_TRUE(noted);
+  }
+}
+
 // Soft-tissue artefacts (docs/simulator.md: the IMU moves on the bone with the joint angles by
 // the published sizes, plus a damped wobble after each heel strike). What holds (docs/
 // calibration.md, "With soft-tissue artefacts"): the inclination from the artefact-free still
 // start; the lever arms are kept as EFFECTIVE lever arms, named so, because the joint
 // accelerations left after the fit disagree by far more than a rigidly mounted IMU allows (the
 // artefact biases the place by several cm: measured 1-12 cm from the true mean place, within
-// the 10 cm guard from the nominal one, which refuses the rest by name); the headings carry the
-// artefact's bias (a skin rotation that follows the knee angle tilts the functional axis):
-// within 4 deg on the HAT, 6.5 deg on shanks and feet and 11 deg on thighs (measured up to 3.2,
-// 5.9 and 10.2), not the 4 deg issue #11 asks for.
+// the 10 cm guard from the nominal one, which refuses the rest by name). A skin rotation that
+// follows the knee angle tilts the functional (hinge) axes by up to 10 deg, so a segment whose
+// mounting the lever-arm fit finds not rigid takes its heading from the artefact-free standing
+// field instead (homogeneous here): q_SI within 4.5 deg (measured up to 4.2, a shank; issue
+// #11 asks 4), against 10.2 deg from the hinge axes.
 TEST(
     Calibrate,
-    WithSoftTissueArtefactsInclinationHoldsLeverArmsAreEffectiveNotGeometricHeadingsCarryTheArtefactBias) {
+    WithSoftTissueArtefactsInclinationHoldsLeverArmsAreEffectiveAndHeadingsComeFromTheStandingFieldWithin4p5Deg) {
   for (std::uint64_t seed : {1, 2, 3}) {
     sim::Walker w(walk(2.0, 10.0, 0.03, 1.0, seed));
     const auto in = make_input(w);
@@ -109,11 +138,13 @@ TEST(
       // sensor misalignment, scale and bias (0.3 deg, 0.5 %, 0.03 m/s^2) only
       EXPECT_LT(kDeg * std::acos(std::min(1.0, y_true.dot(y_est))), 1.2) << name;
       const double dq = kDeg * r.segments[s].q_si.angularDistance(truth);
-      const double bound = name.find("thigh") != std::string::npos ? 11.0
-                           : name == "hat"                         ? 4.0
-                                                                   : 6.5;
-      EXPECT_LT(dq, bound) << name << " seed " << seed;
-      EXPECT_TRUE(report(r, name, "heading")->estimated) << name;
+      EXPECT_LT(dq, 4.5) << name << " seed " << seed;
+      const auto* head = report(r, name, "heading");
+      EXPECT_TRUE(head->estimated) << name;
+      EXPECT_NE(head->method.find("standing heading"), std::string::npos) << head->method;
+      if (name != "hat") {
+        EXPECT_NE(head->method.find("not rigid"), std::string::npos) << head->method;
+      }
       const auto* lev = report(r, name, "lever_arms");
       ASSERT_NE(lev, nullptr);
       if (name == "hat") {

@@ -44,6 +44,7 @@ int cmd_calibrate(int argc, char** argv) {
   core::calib::CalibrationOptions opt;
   std::string config, recording, description, out;
   std::vector<std::string> plugin_paths;
+  std::string stance_heading = "nonrigid";
   bool quiet = false;
   po::options_description opts("options");
   opts.add_options()("help,h", "show this help")(
@@ -61,10 +62,13 @@ int cmd_calibrate(int argc, char** argv) {
       "a parameter of the driver (repeatable; kinfuse plugins show NAME lists them)")(
       "plugin-path", po::value(&plugin_paths)->value_name("DIR")->composing(),
       "extra plugin directory (searched after $KINFUSE_PLUGIN_PATH)")(
-      "min-still-s", po::value(&opt.min_still_s)->value_name("S"),
-      "shortest still start used (default 0.5)")("min-walk-s",
-                                                 po::value(&opt.min_motion_s)->value_name("S"),
-                                                 "shortest walk after it used (default 20)")(
+      "stance-heading", po::value(&stance_heading)->value_name("WHEN"),
+      "heading of a hinge-calibrated segment from the standing magnetic field (where it is the "
+      "HAT's): nonrigid (default: where the joint accelerations show soft tissue), always, "
+      "never (hinge axes only)")("min-still-s", po::value(&opt.min_still_s)->value_name("S"),
+                                 "shortest still start used (default 0.5)")(
+      "min-walk-s", po::value(&opt.min_motion_s)->value_name("S"),
+      "shortest walk after it used (default 20)")(
       "max-lever-inconsistency", po::value(&opt.max_lever_inconsistency)->value_name("M"),
       "lever arms refused when the joint accelerations left after the fit disagree as much as "
       "moving the IMU this far (m; default 1; above 0.05 they are kept as effective lever arms)")(
@@ -76,6 +80,15 @@ int cmd_calibrate(int argc, char** argv) {
   if (const auto exit_code = command.parse(argc, argv, vm)) return *exit_code;
   if (config.empty() || recording.empty() || out.empty())
     return command.usage_error("--config, --recording and --out are required");
+  if (stance_heading == "never")
+    opt.stance_heading = core::calib::StanceHeading::kNever;
+  else if (stance_heading == "always")
+    opt.stance_heading = core::calib::StanceHeading::kAlways;
+  else if (stance_heading != "nonrigid") {
+    std::cerr << "kinfuse calibrate: --stance-heading must be nonrigid, always or never (got '"
+              << stance_heading << "')\n";
+    return 2;
+  }
   if (!(opt.min_still_s > 0.0) || !(opt.min_motion_s > 0.0)) {
     std::cerr << "kinfuse calibrate: --min-still-s and --min-walk-s must be positive\n";
     return 2;

@@ -71,6 +71,14 @@ CalibrationInput read_calibration_input(const CalibrationRequest& request);
 /// Parses the nominal geometry of one segment (q_si, points, imu_height, origin).
 NominalSegment parse_nominal(const SegmentSpec& segment);
 
+/// Where a hinge-calibrated segment's heading comes from.
+enum class StanceHeading {
+  kNever,     ///< always its hinge axes
+  kNonRigid,  ///< the standing field (segments parallel in the upright stance) where the field is
+              ///< the HAT's and the joint accelerations show a mounting that is not rigid
+  kAlways,    ///< the standing field wherever the field is the HAT's
+};
+
 /// Thresholds of the method (SI units).
 struct CalibrationOptions {
   double still_gyr = 0.12;            ///< rad/s: |w - mean| below this on every IMU while still
@@ -104,6 +112,11 @@ struct CalibrationOptions {
                              ///< each other would bias it.
   bool heading_pca = false;  ///< true: a hinge segment's Z is the principal axis of its own
                              ///< angular rate (normal to Y) instead of the hinge fit
+  double field_norm_tol = 0.03;    ///< a segment's standing field is the HAT's (usable for
+                                   ///< headings) if its norm is within this fraction of the
+                                   ///< HAT's and its dip within field_dip_tol_deg
+  double field_dip_tol_deg = 2.0;  ///< see field_norm_tol
+  StanceHeading stance_heading = StanceHeading::kNonRigid;
   double max_mag_spread_deg = 8.0;  ///< spread (median absolute deviation) of the standing
                                     ///< magnetic headings above which they are not used
 };

@@ -167,6 +167,13 @@ Mat3 rotation_from_axes(const Vec3& y_in_imu, const Vec3& z_in_imu) {
   return R;
 }
 
+double median_of(std::vector<double> v) {
+  if (v.empty()) return kMissing;
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
 double angle_deg(const Quat& a, const Quat& b) {
   return kRad2Deg * a.angularDistance(b);
 }
@@ -483,9 +490,12 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
     res.reports.push_back(head);
   }
 
-  // Segments without a hinge (the HAT): the heading the hinge-calibrated segments have
-  // relative to the horizontal magnetic field while standing, if they agree; the segments face
-  // the same way in the upright stance.
+  // The standing magnetic field: the segments face the same way in the upright stance, so
+  // each segment's horizontal field direction in its own frame is the body's common heading
+  // (Roetenberg et al. 2009, Xsens MVN's pose calibration). Trusted only where the field is the
+  // field at the HAT (the lower back, above the floor's disturbance): same norm and dip within
+  // field_norm_tol / field_dip_tol_deg. The common heading is the median of the hinge-calibrated
+  // segments' headings relative to that field (their functional-axis errors are independent).
   std::vector<char> has_hinge(ns, 0);
   for (std::size_t j = 0; j < joints.size(); ++j)
     if (kinds[j] == JointKind::kHinge) {
@@ -494,10 +504,50 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
       if (p >= 0) has_hinge[p] = 1;
       if (d >= 0) has_hinge[d] = 1;
     }
+  std::vector<char> field_ok(ns, 0);
+  std::vector<double> field_norm(ns, kMissing), field_dip(ns, kMissing);
+  for (std::size_t s = 0; s < ns; ++s) {
+    if (!finite(mag[s]) || !(mag[s].norm() > 0.0)) continue;
+    field_norm[s] = mag[s].norm();
+    field_dip[s] = kRad2Deg * std::asin(std::clamp(-mag[s].dot(up[s]) / field_norm[s], -1.0, 1.0));
+  }
+  {
+    // Reference: the segments without a hinge joint (the HAT); else the median over all.
+    std::vector<double> rn, rd;
+    for (std::size_t s = 0; s < ns; ++s)
+      if (!has_hinge[s] && std::isfinite(field_norm[s])) {
+        rn.push_back(field_norm[s]);
+        rd.push_back(field_dip[s]);
+      }
+    if (rn.empty())
+      for (std::size_t s = 0; s < ns; ++s)
+        if (std::isfinite(field_norm[s])) {
+          rn.push_back(field_norm[s]);
+          rd.push_back(field_dip[s]);
+        }
+    if (!rn.empty()) {
+      const double n0 = median_of(rn), d0 = median_of(rd);
+      for (std::size_t s = 0; s < ns; ++s)
+        field_ok[s] = std::isfinite(field_norm[s]) &&
+                      std::abs(field_norm[s] / n0 - 1.0) <= opt.field_norm_tol &&
+                      std::abs(field_dip[s] - d0) <= opt.field_dip_tol_deg;
+    }
+  }
+  // The heading of segment s's Z axis for a body heading phi in the standing field.
+  const auto field_z = [&](std::size_t s, double phi, Vec3& z) {
+    const Vec3 hz = mag[s] - mag[s].dot(up[s]) * up[s];
+    if (hz.norm() < 0.2 * mag[s].norm()) return false;
+    const Vec3 h = hz.normalized(), k = up[s].cross(h);
+    z = std::sin(phi) * h - std::cos(phi) * k;
+    return true;
+  };
+  bool have_phi = false;
+  double phi_body = 0.0, phi_mad = kMissing;
+  std::size_t phi_n = 0;
   if (have_still && walking) {
     std::vector<double> phi;
     for (std::size_t s = 0; s < ns; ++s) {
-      if (!by_hinge[s] || !finite(mag[s])) continue;
+      if (!by_hinge[s] || !field_ok[s]) continue;
       const Vec3 m = R[s] * mag[s];  // segment frame; Y is vertical while standing
       if (std::hypot(m.x(), m.z()) < 0.2 * m.norm()) continue;
       phi.push_back(std::atan2(m.z(), m.x()));
@@ -506,46 +556,52 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
       // Circular median: unwrap around the first value.
       for (double& p : phi)
         p = phi.front() + std::remainder(p - phi.front(), 2.0 * std::numbers::pi);
-      std::vector<double> sorted = phi;
-      std::sort(sorted.begin(), sorted.end());
-      const double med = sorted[sorted.size() / 2];
+      const double med = median_of(phi);
       std::vector<double> dev;
       for (double p : phi) dev.push_back(std::abs(p - med));
-      std::sort(dev.begin(), dev.end());
-      const double mad = kRad2Deg * dev[dev.size() / 2];
-      for (std::size_t s = 0; s < ns; ++s) {
-        if (has_hinge[s] || !finite(mag[s])) continue;
-        QuantityReport& head = res.reports[head_report[s]];
-        if (mad > opt.max_mag_spread_deg) {
-          res.notes.push_back(
-              "standing magnetic headings of the hinge-calibrated segments spread "
-              "by " +
-              std::to_string(mad) + " deg (inhomogeneous field): not used for " +
-              in.topology.segments[s].name);
-          continue;
-        }
-        const Vec3 hz = mag[s] - mag[s].dot(up[s]) * up[s];
-        if (hz.norm() < 0.2 * mag[s].norm()) continue;
-        const Vec3 h = hz.normalized(), k = up[s].cross(h);
-        const Vec3 z = std::sin(med) * h - std::cos(med) * k;
-        const Mat3 Rn = in.nominal[s].q_si.toRotationMatrix();
-        const Mat3 Rm = rotation_from_axes(up[s], z);
-        const Quat q_tilt_only(rotation_from_axes(up[s], Rn.transpose() * Vec3::UnitZ()));
-        if (angle_deg(q_tilt_only, Quat(Rm)) > 60.0) continue;  // implausible: keep the above
-        R[s] = Rm;
-        res.segments[s].q_si = Quat(Rm).normalized();
-        head.estimated = true;
-        head.method = "standing heading of " + std::to_string(phi.size()) +
-                      " hinge-calibrated segments relative to the horizontal magnetic field "
-                      "(median; segments parallel in the upright stance)";
-        head.residual = mad;
-        head.excitation = hz.norm();
-        head.condition = hz.norm() / mag[s].norm();
-        head.change = angle_deg(q_tilt_only, Quat(Rm));
-        head.samples = range_text(res.still_begin, res.still_end);
+      phi_mad = kRad2Deg * median_of(dev);
+      phi_n = phi.size();
+      if (phi_mad > opt.max_mag_spread_deg) {
+        res.notes.push_back(
+            "standing magnetic headings of the hinge-calibrated segments spread by " +
+            std::to_string(phi_mad) + " deg (inhomogeneous field): the standing field is not used");
+      } else {
+        have_phi = true;
+        phi_body = med;
       }
     }
   }
+  std::size_t n_disturbed = 0;
+  for (std::size_t s = 0; s < ns; ++s) n_disturbed += std::isfinite(field_norm[s]) && !field_ok[s];
+  if (n_disturbed > 0)
+    res.notes.push_back(std::to_string(n_disturbed) +
+                        " segment(s) stand in a field unlike the HAT's (norm or dip differ): "
+                        "their standing field is not used");
+  // Segments without a hinge (the HAT): the body heading through their own standing field.
+  if (have_phi)
+    for (std::size_t s = 0; s < ns; ++s) {
+      if (has_hinge[s] || !field_ok[s]) continue;
+      QuantityReport& head = res.reports[head_report[s]];
+      Vec3 z;
+      if (!field_z(s, phi_body, z)) continue;
+      const Mat3 Rn = in.nominal[s].q_si.toRotationMatrix();
+      const Mat3 Rm = rotation_from_axes(up[s], z);
+      const Quat q_tilt_only(rotation_from_axes(up[s], Rn.transpose() * Vec3::UnitZ()));
+      if (angle_deg(q_tilt_only, Quat(Rm)) > 60.0) continue;  // implausible: keep the above
+      R[s] = Rm;
+      res.segments[s].q_si = Quat(Rm).normalized();
+      head.estimated = true;
+      head.method = "standing heading of " + std::to_string(phi_n) +
+                    " hinge-calibrated segments relative to the horizontal magnetic field "
+                    "(median over those whose standing field agrees with this segment's in norm "
+                    "and dip; segments parallel in the upright stance)";
+      const Vec3 hz = mag[s] - mag[s].dot(up[s]) * up[s];
+      head.residual = phi_mad;
+      head.excitation = hz.norm();
+      head.condition = hz.norm() / mag[s].norm();
+      head.change = angle_deg(q_tilt_only, Quat(Rm));
+      head.samples = range_text(res.still_begin, res.still_end);
+    }
 
   // 3. IMU places: displacement d_s of each IMU from its nominal place (segment frame).
   // Residual per joint and sample: |a_p + G_p o_p| - |a_d + G_d o_d|, o = R^T (n - d).
@@ -581,55 +637,109 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
     }
   }
   const double sigma_e = 0.5, sigma_p = 0.05;  // m/s^2 residual scale, m prior scale
-  double huber = 1e9;
-  if (!lever_use.empty() && nj > 0) {
-    for (int it = 0; it < 12; ++it) {
-      Eigen::MatrixXd H = Eigen::MatrixXd::Zero(P, P);
-      Eigen::VectorXd g = Eigen::VectorXd::Zero(P);
-      std::vector<double> abs_e;
-      abs_e.reserve(lever_use.size() * nj);
-      std::vector<double> ss(ns, 0.0);
-      std::vector<std::size_t> cnt(ns, 0);
-      for (std::size_t k = 0; k < nj; ++k) {
-        const int p = jp_idx[k], d = jd_idx[k];
-        const Vec3 op = R[p].transpose() * (*np_pt[k] - delta.segment<3>(3 * p));
-        const Vec3 od = R[d].transpose() * (*nd_pt[k] - delta.segment<3>(3 * d));
-        for (std::size_t i : lever_use) {
-          const Mat3& Gp = gam[p][i];
-          const Mat3& Gd = gam[d][i];
-          const Vec3 Ap = acc[p][i] + Gp * op, Ad = acc[d][i] + Gd * od;
-          const double np = Ap.norm(), nd = Ad.norm();
-          if (np < 1e-6 || nd < 1e-6) continue;
-          const double e = np - nd;
-          abs_e.push_back(std::abs(e));
-          ss[p] += e * e;
-          ss[d] += e * e;
-          ++cnt[p];
-          ++cnt[d];
-          const double wgt = std::abs(e) <= huber ? 1.0 : huber / std::abs(e);
-          const Eigen::RowVector3d Jp = -(Ap / np).transpose() * Gp * R[p].transpose();
-          const Eigen::RowVector3d Jd = (Ad / nd).transpose() * Gd * R[d].transpose();
-          H.block<3, 3>(3 * p, 3 * p) += wgt * Jp.transpose() * Jp;
-          H.block<3, 3>(3 * d, 3 * d) += wgt * Jd.transpose() * Jd;
-          H.block<3, 3>(3 * p, 3 * d) += wgt * Jp.transpose() * Jd;
-          H.block<3, 3>(3 * d, 3 * p) += wgt * Jd.transpose() * Jp;
-          g.segment<3>(3 * p) += wgt * Jp.transpose() * e;
-          g.segment<3>(3 * d) += wgt * Jd.transpose() * e;
+  const auto fit_levers = [&]() {
+    double huber = 1e9;
+    delta.setZero();
+    Hdata.setZero();
+    std::fill(seg_res.begin(), seg_res.end(), kMissing);
+    if (!lever_use.empty() && nj > 0) {
+      for (int it = 0; it < 12; ++it) {
+        Eigen::MatrixXd H = Eigen::MatrixXd::Zero(P, P);
+        Eigen::VectorXd g = Eigen::VectorXd::Zero(P);
+        std::vector<double> abs_e;
+        abs_e.reserve(lever_use.size() * nj);
+        std::vector<double> ss(ns, 0.0);
+        std::vector<std::size_t> cnt(ns, 0);
+        for (std::size_t k = 0; k < nj; ++k) {
+          const int p = jp_idx[k], d = jd_idx[k];
+          const Vec3 op = R[p].transpose() * (*np_pt[k] - delta.segment<3>(3 * p));
+          const Vec3 od = R[d].transpose() * (*nd_pt[k] - delta.segment<3>(3 * d));
+          for (std::size_t i : lever_use) {
+            const Mat3& Gp = gam[p][i];
+            const Mat3& Gd = gam[d][i];
+            const Vec3 Ap = acc[p][i] + Gp * op, Ad = acc[d][i] + Gd * od;
+            const double np = Ap.norm(), nd = Ad.norm();
+            if (np < 1e-6 || nd < 1e-6) continue;
+            const double e = np - nd;
+            abs_e.push_back(std::abs(e));
+            ss[p] += e * e;
+            ss[d] += e * e;
+            ++cnt[p];
+            ++cnt[d];
+            const double wgt = std::abs(e) <= huber ? 1.0 : huber / std::abs(e);
+            const Eigen::RowVector3d Jp = -(Ap / np).transpose() * Gp * R[p].transpose();
+            const Eigen::RowVector3d Jd = (Ad / nd).transpose() * Gd * R[d].transpose();
+            H.block<3, 3>(3 * p, 3 * p) += wgt * Jp.transpose() * Jp;
+            H.block<3, 3>(3 * d, 3 * d) += wgt * Jd.transpose() * Jd;
+            H.block<3, 3>(3 * p, 3 * d) += wgt * Jp.transpose() * Jd;
+            H.block<3, 3>(3 * d, 3 * p) += wgt * Jd.transpose() * Jp;
+            g.segment<3>(3 * p) += wgt * Jp.transpose() * e;
+            g.segment<3>(3 * d) += wgt * Jd.transpose() * e;
+          }
         }
+        if (abs_e.empty()) break;
+        std::nth_element(abs_e.begin(), abs_e.begin() + abs_e.size() / 2, abs_e.end());
+        huber = std::max(0.05, 2.0 * 1.4826 * abs_e[abs_e.size() / 2]);
+        for (std::size_t s = 0; s < ns; ++s)
+          seg_res[s] = cnt[s] ? std::sqrt(ss[s] / cnt[s]) : kMissing;
+        Hdata = H;
+        const double prior = sigma_e * sigma_e / (sigma_p * sigma_p);
+        const Eigen::MatrixXd A = H + prior * Eigen::MatrixXd::Identity(P, P);
+        const Eigen::VectorXd b = g + prior * delta;
+        const Eigen::VectorXd step = -A.ldlt().solve(b);
+        delta += step;
+        if (step.norm() < 1e-6) break;
       }
-      if (abs_e.empty()) break;
-      std::nth_element(abs_e.begin(), abs_e.begin() + abs_e.size() / 2, abs_e.end());
-      huber = std::max(0.05, 2.0 * 1.4826 * abs_e[abs_e.size() / 2]);
-      for (std::size_t s = 0; s < ns; ++s)
-        seg_res[s] = cnt[s] ? std::sqrt(ss[s] / cnt[s]) : kMissing;
-      Hdata = H;
-      const double prior = sigma_e * sigma_e / (sigma_p * sigma_p);
-      const Eigen::MatrixXd A = H + prior * Eigen::MatrixXd::Identity(P, P);
-      const Eigen::VectorXd b = g + prior * delta;
-      const Eigen::VectorXd step = -A.ldlt().solve(b);
-      delta += step;
-      if (step.norm() < 1e-6) break;
     }
+  };
+  fit_levers();
+  // Excitation of a segment's weakest direction and the mismatch it leaves, as IMU displacement.
+  const auto lever_inconsistency = [&](std::size_t s) {
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(Hdata.block<3, 3>(3 * s, 3 * s));
+    const double lmin = std::max(0.0, es.eigenvalues().minCoeff());
+    const double excitation = lever_use.empty() ? 0.0 : std::sqrt(lmin / lever_use.size());
+    return excitation >= opt.min_lever_excitation && std::isfinite(seg_res[s])
+               ? seg_res[s] / excitation
+               : kMissing;
+  };
+  // A segment whose joint accelerations show a mounting that is not rigid (soft tissue): its
+  // IMU moves on the bone with the joint angles, which tilts the functional (hinge) axes by
+  // degrees, while the upright stance is free of it. Its heading comes from the standing field
+  // (the body heading above) where that field is the HAT's.
+  if (have_phi && opt.stance_heading != StanceHeading::kNever) {
+    bool changed = false;
+    for (std::size_t s = 0; s < ns; ++s) {
+      if (!by_hinge[s] || !field_ok[s]) continue;
+      const double incons = lever_inconsistency(s);
+      const bool nonrigid = std::isfinite(incons) && incons > opt.rigid_lever_inconsistency;
+      if (opt.stance_heading == StanceHeading::kNonRigid && !nonrigid) continue;
+      Vec3 z;
+      if (!field_z(s, phi_body, z)) continue;
+      const Mat3 Rn = in.nominal[s].q_si.toRotationMatrix();
+      const Mat3 Rm = rotation_from_axes(up[s], z);
+      const Quat q_tilt_only(rotation_from_axes(up[s], Rn.transpose() * Vec3::UnitZ()));
+      QuantityReport& head = res.reports[head_report[s]];
+      std::ostringstream m;
+      m.precision(3);
+      m << "standing heading relative to the horizontal magnetic field (body heading: median of "
+        << phi_n << " hinge-calibrated segments whose standing field agrees with the HAT's); ";
+      if (nonrigid)
+        m << "the mounting is not rigid (joint accelerations mismatch as for " << incons
+          << " m of IMU motion, above " << opt.rigid_lever_inconsistency
+          << "): soft tissue tilts the hinge axis (" << head.method << ", "
+          << kRad2Deg * std::acos(std::clamp((R[s].transpose() * Vec3::UnitZ()).dot(z), -1.0, 1.0))
+          << " deg away)";
+      else
+        m << "instead of the " << head.method;
+      head.method = m.str();
+      head.residual = phi_mad;
+      head.change = angle_deg(q_tilt_only, Quat(Rm));
+      head.samples = range_text(res.still_begin, res.still_end);
+      R[s] = Rm;
+      res.segments[s].q_si = Quat(Rm).normalized();
+      changed = true;
+    }
+    if (changed) fit_levers();
   }
   for (std::size_t s = 0; s < ns; ++s) {
     const std::string& name = in.topology.segments[s].name;
