@@ -45,6 +45,7 @@ int cmd_calibrate(int argc, char** argv) {
   std::string config, recording, description, out;
   std::vector<std::string> plugin_paths;
   std::string stance_heading = "nonrigid";
+  bool body_from_all = false;
   bool quiet = false;
   po::options_description opts("options");
   opts.add_options()("help,h", "show this help")(
@@ -65,10 +66,19 @@ int cmd_calibrate(int argc, char** argv) {
       "stance-heading", po::value(&stance_heading)->value_name("WHEN"),
       "heading of a hinge-calibrated segment from the standing magnetic field (where it is the "
       "HAT's): nonrigid (default: where the joint accelerations show soft tissue), always, "
-      "never (hinge axes only)")("min-still-s", po::value(&opt.min_still_s)->value_name("S"),
-                                 "shortest still start used (default 0.5)")(
-      "min-walk-s", po::value(&opt.min_motion_s)->value_name("S"),
-      "shortest walk after it used (default 20)")(
+      "never (hinge axes only)")(
+      "field-norm-tol", po::value(&opt.field_norm_tol)->value_name("F"),
+      "a segment's standing field counts as the HAT's if its norm is within this fraction of "
+      "the HAT's (default 0.03) and its dip within --field-dip-tol-deg")(
+      "field-dip-tol-deg", po::value(&opt.field_dip_tol_deg)->value_name("DEG"),
+      "see --field-norm-tol (default 2)")(
+      "body-heading-from-all", po::bool_switch(&body_from_all),
+      "body heading from every segment whose standing field agrees with the HAT's (default: "
+      "from the HAT's neighbours, the thighs, where both agree)")(
+      "min-still-s", po::value(&opt.min_still_s)->value_name("S"),
+      "shortest still start used (default 0.5)")("min-walk-s",
+                                                 po::value(&opt.min_motion_s)->value_name("S"),
+                                                 "shortest walk after it used (default 20)")(
       "max-lever-inconsistency", po::value(&opt.max_lever_inconsistency)->value_name("M"),
       "lever arms refused when the joint accelerations left after the fit disagree as much as "
       "moving the IMU this far (m; default 1; above 0.05 they are kept as effective lever arms)")(
@@ -80,6 +90,7 @@ int cmd_calibrate(int argc, char** argv) {
   if (const auto exit_code = command.parse(argc, argv, vm)) return *exit_code;
   if (config.empty() || recording.empty() || out.empty())
     return command.usage_error("--config, --recording and --out are required");
+  opt.body_heading_from_neighbours = !body_from_all;
   if (stance_heading == "never")
     opt.stance_heading = core::calib::StanceHeading::kNever;
   else if (stance_heading == "always")
@@ -87,6 +98,10 @@ int cmd_calibrate(int argc, char** argv) {
   else if (stance_heading != "nonrigid") {
     std::cerr << "kinfuse calibrate: --stance-heading must be nonrigid, always or never (got '"
               << stance_heading << "')\n";
+    return 2;
+  }
+  if (!(opt.field_norm_tol >= 0.0) || !(opt.field_dip_tol_deg >= 0.0)) {
+    std::cerr << "kinfuse calibrate: --field-norm-tol and --field-dip-tol-deg must be >= 0\n";
     return 2;
   }
   if (!(opt.min_still_s > 0.0) || !(opt.min_motion_s > 0.0)) {

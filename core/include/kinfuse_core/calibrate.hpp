@@ -117,8 +117,12 @@ struct CalibrationOptions {
                                    ///< HAT's and its dip within field_dip_tol_deg
   double field_dip_tol_deg = 2.0;  ///< see field_norm_tol
   StanceHeading stance_heading = StanceHeading::kNonRigid;
-  double max_mag_spread_deg = 8.0;  ///< spread (median absolute deviation) of the standing
-                                    ///< magnetic headings above which they are not used
+  bool body_heading_from_neighbours = true;  ///< the body heading in the standing field from the
+                                             ///< HAT's hinge-calibrated neighbours (the thighs)
+                                             ///< where two qualify, else from every segment
+                                             ///< whose field agrees
+  double max_mag_spread_deg = 8.0;           ///< spread (median absolute deviation) of the standing
+                                             ///< magnetic headings above which they are not used
 };
 
 /// One estimated (or refused) quantity of one segment.

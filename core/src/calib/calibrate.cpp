@@ -541,68 +541,6 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
     z = std::sin(phi) * h - std::cos(phi) * k;
     return true;
   };
-  bool have_phi = false;
-  double phi_body = 0.0, phi_mad = kMissing;
-  std::size_t phi_n = 0;
-  if (have_still && walking) {
-    std::vector<double> phi;
-    for (std::size_t s = 0; s < ns; ++s) {
-      if (!by_hinge[s] || !field_ok[s]) continue;
-      const Vec3 m = R[s] * mag[s];  // segment frame; Y is vertical while standing
-      if (std::hypot(m.x(), m.z()) < 0.2 * m.norm()) continue;
-      phi.push_back(std::atan2(m.z(), m.x()));
-    }
-    if (phi.size() >= 2) {
-      // Circular median: unwrap around the first value.
-      for (double& p : phi)
-        p = phi.front() + std::remainder(p - phi.front(), 2.0 * std::numbers::pi);
-      const double med = median_of(phi);
-      std::vector<double> dev;
-      for (double p : phi) dev.push_back(std::abs(p - med));
-      phi_mad = kRad2Deg * median_of(dev);
-      phi_n = phi.size();
-      if (phi_mad > opt.max_mag_spread_deg) {
-        res.notes.push_back(
-            "standing magnetic headings of the hinge-calibrated segments spread by " +
-            std::to_string(phi_mad) + " deg (inhomogeneous field): the standing field is not used");
-      } else {
-        have_phi = true;
-        phi_body = med;
-      }
-    }
-  }
-  std::size_t n_disturbed = 0;
-  for (std::size_t s = 0; s < ns; ++s) n_disturbed += std::isfinite(field_norm[s]) && !field_ok[s];
-  if (n_disturbed > 0)
-    res.notes.push_back(std::to_string(n_disturbed) +
-                        " segment(s) stand in a field unlike the HAT's (norm or dip differ): "
-                        "their standing field is not used");
-  // Segments without a hinge (the HAT): the body heading through their own standing field.
-  if (have_phi)
-    for (std::size_t s = 0; s < ns; ++s) {
-      if (has_hinge[s] || !field_ok[s]) continue;
-      QuantityReport& head = res.reports[head_report[s]];
-      Vec3 z;
-      if (!field_z(s, phi_body, z)) continue;
-      const Mat3 Rn = in.nominal[s].q_si.toRotationMatrix();
-      const Mat3 Rm = rotation_from_axes(up[s], z);
-      const Quat q_tilt_only(rotation_from_axes(up[s], Rn.transpose() * Vec3::UnitZ()));
-      if (angle_deg(q_tilt_only, Quat(Rm)) > 60.0) continue;  // implausible: keep the above
-      R[s] = Rm;
-      res.segments[s].q_si = Quat(Rm).normalized();
-      head.estimated = true;
-      head.method = "standing heading of " + std::to_string(phi_n) +
-                    " hinge-calibrated segments relative to the horizontal magnetic field "
-                    "(median over those whose standing field agrees with this segment's in norm "
-                    "and dip; segments parallel in the upright stance)";
-      const Vec3 hz = mag[s] - mag[s].dot(up[s]) * up[s];
-      head.residual = phi_mad;
-      head.excitation = hz.norm();
-      head.condition = hz.norm() / mag[s].norm();
-      head.change = angle_deg(q_tilt_only, Quat(Rm));
-      head.samples = range_text(res.still_begin, res.still_end);
-    }
-
   // 3. IMU places: displacement d_s of each IMU from its nominal place (segment frame).
   // Residual per joint and sample: |a_p + G_p o_p| - |a_d + G_d o_d|, o = R^T (n - d).
   std::vector<int> jp_idx, jd_idx;
@@ -702,17 +640,103 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
                ? seg_res[s] / excitation
                : kMissing;
   };
+  std::vector<char> nonrigid(ns, 0);
+  for (std::size_t s = 0; s < ns; ++s) {
+    const double incons = lever_inconsistency(s);
+    nonrigid[s] = std::isfinite(incons) && incons > opt.rigid_lever_inconsistency;
+  }
+  bool changed = false;
+  bool have_phi = false;
+  double phi_body = 0.0, phi_mad = kMissing;
+  std::size_t phi_n = 0;
+  if (have_still && walking) {
+    // A field that bends only horizontally changes neither norm nor dip (to first order), so
+    // the segments nearest the reference are preferred: the hinge-calibrated neighbours of the
+    // segments without a hinge (the thighs next to the HAT), if at least two qualify and their
+    // mountings are rigid (else their hinge headings carry the soft tissue's bias, which the
+    // median over more segments reduces).
+    std::vector<char> near(ns, 0);
+    for (const JointSpec& j : joints) {
+      const int p = in.topology.find_segment(j.proximal), d = in.topology.find_segment(j.distal);
+      if (p < 0 || d < 0) continue;
+      if (!has_hinge[p]) near[d] = 1;
+      if (!has_hinge[d]) near[p] = 1;
+    }
+    const auto collect = [&](bool near_only) {
+      std::vector<double> v;
+      for (std::size_t s = 0; s < ns; ++s) {
+        if (!by_hinge[s] || !field_ok[s] || (near_only && (!near[s] || nonrigid[s]))) continue;
+        const Vec3 m = R[s] * mag[s];  // segment frame; Y is vertical while standing
+        if (std::hypot(m.x(), m.z()) < 0.2 * m.norm()) continue;
+        v.push_back(std::atan2(m.z(), m.x()));
+      }
+      return v;
+    };
+    std::vector<double> phi = collect(opt.body_heading_from_neighbours);
+    std::size_t n_near = 0;
+    for (std::size_t s = 0; s < ns; ++s) n_near += near[s] && by_hinge[s];
+    if (phi.size() < 2 || phi.size() < n_near) phi = collect(false);
+    if (phi.size() >= 2) {
+      // Circular median: unwrap around the first value.
+      for (double& p : phi)
+        p = phi.front() + std::remainder(p - phi.front(), 2.0 * std::numbers::pi);
+      const double med = median_of(phi);
+      std::vector<double> dev;
+      for (double p : phi) dev.push_back(std::abs(p - med));
+      phi_mad = kRad2Deg * median_of(dev);
+      phi_n = phi.size();
+      if (phi_mad > opt.max_mag_spread_deg) {
+        res.notes.push_back(
+            "standing magnetic headings of the hinge-calibrated segments spread by " +
+            std::to_string(phi_mad) + " deg (inhomogeneous field): the standing field is not used");
+      } else {
+        have_phi = true;
+        phi_body = med;
+      }
+    }
+  }
+  std::size_t n_disturbed = 0;
+  for (std::size_t s = 0; s < ns; ++s) n_disturbed += std::isfinite(field_norm[s]) && !field_ok[s];
+  if (n_disturbed > 0)
+    res.notes.push_back(std::to_string(n_disturbed) +
+                        " segment(s) stand in a field unlike the HAT's (norm or dip differ): "
+                        "their standing field is not used");
+  // Segments without a hinge (the HAT): the body heading through their own standing field.
+  if (have_phi)
+    for (std::size_t s = 0; s < ns; ++s) {
+      if (has_hinge[s] || !field_ok[s]) continue;
+      QuantityReport& head = res.reports[head_report[s]];
+      Vec3 z;
+      if (!field_z(s, phi_body, z)) continue;
+      const Mat3 Rn = in.nominal[s].q_si.toRotationMatrix();
+      const Mat3 Rm = rotation_from_axes(up[s], z);
+      const Quat q_tilt_only(rotation_from_axes(up[s], Rn.transpose() * Vec3::UnitZ()));
+      if (angle_deg(q_tilt_only, Quat(Rm)) > 60.0) continue;  // implausible: keep the above
+      R[s] = Rm;
+      changed = true;
+      res.segments[s].q_si = Quat(Rm).normalized();
+      head.estimated = true;
+      head.method = "standing heading of " + std::to_string(phi_n) +
+                    " hinge-calibrated segments relative to the horizontal magnetic field "
+                    "(median over those whose standing field agrees with this segment's in norm "
+                    "and dip; segments parallel in the upright stance)";
+      const Vec3 hz = mag[s] - mag[s].dot(up[s]) * up[s];
+      head.residual = phi_mad;
+      head.excitation = hz.norm();
+      head.condition = hz.norm() / mag[s].norm();
+      head.change = angle_deg(q_tilt_only, Quat(Rm));
+      head.samples = range_text(res.still_begin, res.still_end);
+    }
+
   // A segment whose joint accelerations show a mounting that is not rigid (soft tissue): its
   // IMU moves on the bone with the joint angles, which tilts the functional (hinge) axes by
   // degrees, while the upright stance is free of it. Its heading comes from the standing field
   // (the body heading above) where that field is the HAT's.
   if (have_phi && opt.stance_heading != StanceHeading::kNever) {
-    bool changed = false;
     for (std::size_t s = 0; s < ns; ++s) {
       if (!by_hinge[s] || !field_ok[s]) continue;
       const double incons = lever_inconsistency(s);
-      const bool nonrigid = std::isfinite(incons) && incons > opt.rigid_lever_inconsistency;
-      if (opt.stance_heading == StanceHeading::kNonRigid && !nonrigid) continue;
+      if (opt.stance_heading == StanceHeading::kNonRigid && !nonrigid[s]) continue;
       Vec3 z;
       if (!field_z(s, phi_body, z)) continue;
       const Mat3 Rn = in.nominal[s].q_si.toRotationMatrix();
@@ -723,7 +747,7 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
       m.precision(3);
       m << "standing heading relative to the horizontal magnetic field (body heading: median of "
         << phi_n << " hinge-calibrated segments whose standing field agrees with the HAT's); ";
-      if (nonrigid)
+      if (nonrigid[s])
         m << "the mounting is not rigid (joint accelerations mismatch as for " << incons
           << " m of IMU motion, above " << opt.rigid_lever_inconsistency
           << "): soft tissue tilts the hinge axis (" << head.method << ", "
@@ -739,8 +763,9 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
       res.segments[s].q_si = Quat(Rm).normalized();
       changed = true;
     }
-    if (changed) fit_levers();
   }
+  // The lever arms again with the final headings (o = R^T (n - d) turns with them).
+  if (changed) fit_levers();
   for (std::size_t s = 0; s < ns; ++s) {
     const std::string& name = in.topology.segments[s].name;
     QuantityReport lev{name,     "lever_arms", false,
