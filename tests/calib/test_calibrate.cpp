@@ -110,6 +110,27 @@ TEST(Calibrate, InAGaitLabFieldTheHatHeadingComesFromTheThighsFieldWithin2Deg) {
   }
 }
 
+// Soft tissue in a gait-lab field: the shanks' and feet's standing field is bent, so they must
+// keep their hinge axes, and then the thighs keep theirs too (a knee whose thigh heading came
+// from the field and whose shank heading from the knee axis would carry the artefact's tilt as
+// knee rotation): all or none, said in a note.
+TEST(Calibrate, WithSoftTissueInAGaitLabFieldEveryLegSegmentKeepsItsHingeHeadingAllOrNone) {
+  sim::WalkConfig c = walk(2.0, 10.0, 0.03, 1.0, 1);
+  c.field = sim::FieldKind::kGaitLab;
+  sim::Walker w(c);
+  const auto in = make_input(w);
+  const auto r = core::calib::calibrate(in);
+  for (const char* seg : {"r_foot", "r_shank", "r_thigh", "l_thigh", "l_shank", "l_foot"}) {
+    const auto* head = report(r, seg, "heading");
+    ASSERT_NE(head, nullptr);
+    EXPECT_TRUE(head->estimated) << seg;
+    EXPECT_EQ(head->method.find("hinge axis"), 0u) << seg << ": " << head->method;
+  }
+  bool noted = false;
+  for (const auto& n : r.notes) noted = noted || n.find("from one source") != std::string::npos;
+  EXPECT_TRUE(noted);
+}
+
 // Soft-tissue artefacts (docs/simulator.md: the IMU moves on the bone with the joint angles by
 // the published sizes, plus a damped wobble after each heel strike). What holds (docs/
 // calibration.md, "With soft-tissue artefacts"): the inclination from the artefact-free still

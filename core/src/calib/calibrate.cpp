@@ -732,7 +732,20 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
   // IMU moves on the bone with the joint angles, which tilts the functional (hinge) axes by
   // degrees, while the upright stance is free of it. Its heading comes from the standing field
   // (the body heading above) where that field is the HAT's.
-  if (have_phi && opt.stance_heading != StanceHeading::kNever) {
+  // All or none: a hinge's two segments with headings from different sources would put the
+  // artefact's tilt of the one into the joint's rotation (thigh from the field, shank from the
+  // knee axis): where a non-rigid segment's field is not the HAT's (a shank near a gait lab's
+  // floor), every segment keeps its hinge axes.
+  bool stance_all = true;
+  for (std::size_t s = 0; s < ns; ++s)
+    if (by_hinge[s] && (opt.stance_heading == StanceHeading::kAlways || nonrigid[s]) &&
+        !field_ok[s])
+      stance_all = false;
+  if (have_phi && opt.stance_heading != StanceHeading::kNever && !stance_all)
+    res.notes.push_back(
+        "headings kept from the hinge axes: the standing field of a segment with soft tissue is "
+        "not the HAT's, and a joint's two segments must take their headings from one source");
+  if (have_phi && opt.stance_heading != StanceHeading::kNever && stance_all) {
     for (std::size_t s = 0; s < ns; ++s) {
       if (!by_hinge[s] || !field_ok[s]) continue;
       const double incons = lever_inconsistency(s);
