@@ -743,8 +743,9 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
       stance_all = false;
   if (have_phi && opt.stance_heading != StanceHeading::kNever && !stance_all)
     res.notes.push_back(
-        "headings kept from the hinge axes: the standing field of a segment with soft tissue is "
-        "not the HAT's, and a joint's two segments must take their headings from one source");
+        "headings kept from the hinge axes: a segment whose mounting is not rigid (soft tissue?) "
+        "stands in a field unlike the HAT's, and a joint's two segments must take their headings "
+        "from one source");
   if (have_phi && opt.stance_heading != StanceHeading::kNever && stance_all) {
     for (std::size_t s = 0; s < ns; ++s) {
       if (!by_hinge[s] || !field_ok[s]) continue;
