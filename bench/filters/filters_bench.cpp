@@ -56,6 +56,9 @@ void BM_model_ekf(benchmark::State& s) {
 void BM_model_ekf_full_vector(benchmark::State& s) {
   run(s, "model_ekf", {{"mag_update", std::string("full_vector")}});
 }
+void BM_model_ekf_motion_bias(benchmark::State& s) {  // gyro bias in motion (issue 12)
+  run(s, "model_ekf", {{"motion_bias_time", 50.0}});
+}
 void BM_gravity_ekf(benchmark::State& s) {
   run(s, "gravity_ekf", {});
 }
@@ -87,6 +90,7 @@ void BM_vqf(benchmark::State& state) {
 
 BENCHMARK(BM_model_ekf);
 BENCHMARK(BM_model_ekf_full_vector);
+BENCHMARK(BM_model_ekf_motion_bias);
 BENCHMARK(BM_gravity_ekf);
 BENCHMARK(BM_mekf);
 BENCHMARK(BM_gyro_integration);

@@ -23,9 +23,12 @@ TEST(NoAllocation, StepAllocatesNothingInAnyFilter) {
   const SwingMotion motion;
   for (const std::string& name : all_filter_names()) {
     for (bool variant : {false, true}) {
-      std::unique_ptr<Filter> f = (name == "complementary" && variant)
-                                      ? make_filter(name, {{"dynamic_compensation", true}})
-                                      : make_filter(name);
+      // The variant: complementary's dynamic compensation, model_ekf's gyro bias in motion.
+      std::unique_ptr<Filter> f =
+          !variant                  ? make_filter(name)
+          : name == "complementary" ? make_filter(name, {{"dynamic_compensation", true}})
+          : name == "model_ekf"     ? make_filter(name, {{"motion_bias_time", 50.0}})
+                                    : make_filter(name);
       f->initialise(startup_still(motion));
       // Inputs prepared beforehand.
       std::vector<FilterInput> inputs(2000);

@@ -93,6 +93,17 @@ ParamTable<QuatRateEkf::Settings> QuatRateEkf::parameter_table(AccelerometerMode
          &S::use_mag);
   t.bind(startup_bias_param(), &S::use_startup_bias);
   RestDetector::declare(t, &S::rest, RestDetector::Settings{});
+  MotionBias::declare(t, &S::motion_bias, MotionBias::Settings{});
+  t.bind_choice(
+      param_string("motion_bias_axes", "observed", {},
+                   "components of the correction that move the bias in motion: "
+                   "observed = about the vertical only on steps with a heading "
+                   "observation (magnetometer, constraint); tilt = never about the "
+                   "vertical; all = every component"),
+      &S::motion_bias_axes,
+      std::vector<std::pair<std::string, MotionBiasAxes>>{{"observed", MotionBiasAxes::kObserved},
+                                                          {"tilt", MotionBiasAxes::kTilt},
+                                                          {"all", MotionBiasAxes::kAll}});
   if (kin) {
     t.bind(param_double("free_base_acc_noise", 3.0, "m/s^2", 0.0, 100.0,
                         "free base (a1 unknown): a1 is taken as zero and this sigma is added in "
@@ -108,6 +119,7 @@ std::vector<ParamSpec> QuatRateEkf::parameter_specs(AccelerometerModel model) {
 
 QuatRateEkf::QuatRateEkf(const Params& params, AccelerometerModel model)
     : model_(model), settings_(parameter_table(model).read(params)) {
+  settings_.motion_bias.axes = settings_.motion_bias_axes;  // bound at the top (an enum)
   const Settings& s = settings_;
   q_diag_.setZero();
   q_diag_.segment<3>(kOmega).setConstant(s.q_omega * s.q_omega);
@@ -469,6 +481,7 @@ void QuatRateEkf::initialise(const StillPeriod& still) {
   acc_gate_.reset();
   if (all_finite(field_earth_)) mag_detector_.reset(still.mag, rotate_inverse(s.q0, Vec3::UnitY()));
   rest_.reset(gyro_bias_);
+  motion_bias_.reset(x_.segment<4>(kQuat));
   initialised_ = true;
   estimate_ = SegmentEstimate{};
   estimate_.q = s.q0;
@@ -485,15 +498,32 @@ void QuatRateEkf::predict(double dt) {
     P_core_.block<4, 4>(kQuat, kQuat) -= (q_diag_[kQuat] * dt) * d * d.transpose();
   }
   x_ = process(x_, dt, settings_.taylor2);  // eq 20
+  if (settings_.motion_bias.time > 0.0) {
+    motion_bias_.set_reference(x_.segment<4>(kQuat), dt);  // q- of this step
+  }
 }
 
 void QuatRateEkf::gather(const FilterInput& in, const InputValidity& v, Batch* b) {
   const Settings& st = settings_;
   FilterDiagnostics& diag = estimate_.diagnostics;
   // Rest and the online gyro bias, then the gyro rows of z (eq 18) and the differentiated rate.
+  const bool in_motion_bias = st.motion_bias.time > 0.0;
   if (v.gyr_ok && v.acc_ok && rest_.update(st.rest, in.gyr, in.acc, in.dt)) {
-    gyro_bias_ = rest_.bias();
+    if (in_motion_bias) {
+      // RestDetector's low-pass, started from the current (motion) estimate instead of the
+      // detector's own, which does not know what the bias did in motion.
+      gyro_bias_ += rest_bias_gain_(in.dt, st.rest.bias_tau) * (in.gyr - gyro_bias_);
+      const double n = gyro_bias_.norm();
+      if (n > st.rest.max_bias) gyro_bias_ *= st.rest.max_bias / n;
+      motion_bias_.anchor();
+    } else {
+      gyro_bias_ = rest_.bias();
+    }
     diag.flags |= FilterFlag::kAtRest;
+  } else if (in_motion_bias && v.gyr_ok) {
+    // The corrections of the last step, from its prior to its posterior (after any
+    // orientation correction), move the bias (MotionBias).
+    motion_bias_.update(st.motion_bias, x_.segment<4>(kQuat), &gyro_bias_);
   }
   Vec3 z_w = Vec3::Zero();
   Vec3 z_wd = Vec3::Zero();
@@ -541,6 +571,13 @@ void QuatRateEkf::gather(const FilterInput& in, const InputValidity& v, Batch* b
       if (!in.a1_known) av += st.free_base_acc_noise * st.free_base_acc_noise;
       b->r.segment<R::kAccDim>(R::kAcc).setConstant(av);
       use_rows(R::kAcc, R::kAccDim);
+      // The joint acceleration handed on (eqs 8-11) observes the heading relative to the
+      // parent: a rotation by phi about Earth Y moves h_a by phi S_R^T (e_y x E_a1), so these
+      // rows carry heading information when the horizontal |E_a1| exceeds their sigma.
+      if (st.motion_bias.time > 0.0 && model_ == AccelerometerModel::kKinematic && in.a1_known &&
+          ctx.a1_earth[0] * ctx.a1_earth[0] + ctx.a1_earth[2] * ctx.a1_earth[2] > av) {
+        motion_bias_.note_heading_observed();
+      }
     }
   }
   if (v.mag_ok) {
@@ -617,6 +654,7 @@ double QuatRateEkf::update(const Batch& b) {
     if (b.use[i]) row_update(b.H.row(i), b.y[i], b.r[i], true);
   }
   if (b.use_heading) row_update(b.H_heading, b.y_heading, b.r_heading, true);
+  if (b.use_heading || b.use[R::kMag]) motion_bias_.note_heading_observed();
   P_core_ = 0.5 * (P_core_ + P_core_.transpose()).eval();
   x_.head<kCore>() += dx;
   return innov2;

@@ -60,6 +60,7 @@ bool QuatRateEkf::correct_orientation(const OrientationCorrection& c) {
   }
   P_core_ = 0.5 * (C + C.transpose());
   x_.head<kCore>() += dx;
+  motion_bias_.note_heading_observed();  // a heading observation for the bias in motion
   project_in_place();
   estimate_.q = to_quat(x_.segment<4>(kQuat));
   estimate_.omega = x_.segment<3>(kOmega);

@@ -33,6 +33,19 @@
 //    timeout and adaptive noise) rejects impacts and sustained translation (kAccRejected).
 //  - Rest (RestDetector): the gyro bias subtracted from S_w is re-estimated while at rest
 //    (kAtRest).
+//  - Gyroscope bias in motion (MotionBias, `motion_bias_time` > 0; off by default, the paper's
+//    filter): the integral term of Mahony, Hamel & Pflimlin (2008) on the filter's own
+//    corrections, compared in the Earth frame after a low-pass as in VQF (Laidig & Seel 2023).
+//    Each step the rotation c_E = 2 vec(q+ ⊗ q-*) from the prior to the posterior after every
+//    update and orientation correction is low-passed with the orientation, and the bias moves
+//    by -(Δt / motion_bias_time) LP(R)^T LP(c_E / Δt) (kinfuse_filters/motion_bias.hpp has
+//    the derivation). Only observed components move: the vertical component of c_E is dropped
+//    on a step without a heading observation (motion_bias_axes = observed): magnetometer rows,
+//    an orientation correction (a constraint), or accelerometer rows with the joint
+//    acceleration handed on (a1 known, horizontal |E_a1| above the rows' sigma: a rotation
+//    about Earth Y moves h_a by S_R^T (e_y x E_a1)). No state is added: the cost is a
+//    quaternion product, a rotation matrix and two low-passes per step. While at rest the
+//    rest estimate (RestDetector's low-pass) takes over from the current bias.
 //  - Missing (NaN) measurement rows are skipped; the state never sees them.
 //  - One step is gather (checks, differentiator, rest, innovations and gates per named row),
 //    update (eqs 22-24 on the core block) and publish (projection, estimate, diagnostics).
@@ -45,6 +58,7 @@
 #include "kinfuse/params.hpp"
 #include "kinfuse_filters/input_validity.hpp"
 #include "kinfuse_filters/measurement_gates.hpp"
+#include "kinfuse_filters/motion_bias.hpp"
 #include "kinfuse_filters/param_binding.hpp"
 #include "kinfuse_filters/quaternion_algebra.hpp"
 #include "kinfuse_filters/rate_differentiator.hpp"
@@ -105,6 +119,8 @@ class QuatRateEkf : public Filter, public OrientationCorrectable {
     AccelerometerGate::Settings acc;                ///< acc_gate, free_acc_gate, ...
     MagDisturbanceDetector::Settings mag;           ///< mag_norm_gate, mag_dip_gate, ...
     RestDetector::Settings rest;                    ///< rest_detection, ...
+    MotionBias::Settings motion_bias;               ///< motion_bias_time, motion_bias_limit
+    MotionBiasAxes motion_bias_axes = MotionBiasAxes::kObserved;  ///< motion_bias_axes
   };
 
   /// What h (eq 19) needs besides the state.
@@ -140,7 +156,8 @@ class QuatRateEkf : public Filter, public OrientationCorrectable {
   const State& state() const { return x_; }
   /// The settings read from the parameters.
   const Settings& settings() const { return settings_; }
-  /// The gyroscope bias subtracted from S_w (start-up mean, then the rest estimate), rad/s.
+  /// The gyroscope bias subtracted from S_w (start-up mean, then the rest estimate and, with
+  /// motion_bias_time > 0, the estimate in motion), rad/s.
   const Vec3& gyro_bias() const { return gyro_bias_; }
 
   /// Eq 17, f(x, Δt). With `taylor2` the quaternion row is q + q_dot Δt + ½ q_ddot Δt^2
@@ -231,6 +248,8 @@ class QuatRateEkf : public Filter, public OrientationCorrectable {
   AccelerometerGate acc_gate_;
   MagDisturbanceDetector mag_detector_;
   RestDetector rest_;
+  MotionBias motion_bias_;
+  LowpassGainCache rest_bias_gain_;  // the rest low-pass when the bias also moves in motion
   SegmentEstimate estimate_;
 };
 
