@@ -114,8 +114,8 @@ class MotionBias {
     c_lp_ += k * (c_e / dt - c_lp_);
     const Vec3 old = offset_;
     offset_ -= (dt / s.time) * (R_lp_.transpose() * c_lp_);
-    const double n = offset_.norm();
-    if (n > s.limit) offset_ *= s.limit / n;
+    const double n2 = offset_.squaredNorm();
+    if (n2 > s.limit * s.limit) offset_ *= s.limit / std::sqrt(n2);
     const Vec3 d = offset_ - old;
     *bias += d;
     return d;
