@@ -28,6 +28,7 @@ struct MotionSample {
   Vec3 dyn_acc = Vec3::Zero();    ///< S_a_DYN of the IMU (eq 6), m/s^2
   Vec3 acc = Vec3::Zero();        ///< S_a, specific force (eq 2 with a1 = 0), m/s^2
   Vec3 mag = Vec3::Zero();        ///< S_B (eq 14), uT
+  Vec3 a1_earth = Vec3::Zero();   ///< E_a1, the pivot's acceleration (eq 11), m/s^2
 };
 
 /// A rigid segment swinging about a fixed pivot (a1 = 0): E_q(t) = Rz(a) Rx(b) Ry(c) with
@@ -39,6 +40,10 @@ struct SwingMotion {
   Vec3 phase{0.0, 0.6, 1.3};                   ///< rad
   Vec3 r1{0.04, -0.30, 0.03};                  ///< pivot to IMU, segment frame, m
   Vec3 field_earth = simulated_field_earth();  ///< E_B
+  /// E_a1(t) = pivot_acc_amp sin(2 pi pivot_freq t) per axis: a pivot that moves (a segment
+  /// carried by its parent; 0 = the fixed pivot).
+  Vec3 pivot_acc_amp = Vec3::Zero();  ///< m/s^2, Earth X, Y, Z
+  double pivot_freq = 1.1;            ///< Hz
 
   /// The closed-form kinematics at time t.
   MotionSample at(double t) const {
@@ -63,7 +68,8 @@ struct SwingMotion {
     m.omega = Ry.transpose() * u + rate[2] * Vec3::UnitY();
     m.omega_dot = -rate[2] * skew(Vec3::UnitY()) * Ry.transpose() * u + Ry.transpose() * u_dot +
                   accel[2] * Vec3::UnitY();
-    m.dyn_acc = lever_arm_acceleration(m.omega, m.omega_dot, r1);
+    m.a1_earth = pivot_acc_amp * std::sin(2.0 * M_PI * pivot_freq * t);
+    m.dyn_acc = rotate_inverse(m.q, m.a1_earth) + lever_arm_acceleration(m.omega, m.omega_dot, r1);
     m.acc = m.dyn_acc - rotate_inverse(m.q, gravity_earth());  // eqs 2, 6, 7
     m.mag = rotate_inverse(m.q, field_earth);                  // eq 14
     return m;
@@ -156,7 +162,7 @@ RunResult run_filter(Filter& filter, const Motion& motion, const RunOptions& opt
     in.gyr = m.omega + opt.gyro_bias + noise(opt.gyro_noise);
     in.acc = m.acc + noise(opt.acc_noise);
     in.mag = m.mag + noise(opt.mag_noise);
-    in.a1_earth = Vec3::Zero();  // fixed pivot (eq 27)
+    in.a1_earth = m.a1_earth;  // exact (zero for a fixed pivot, eq 27)
     in.r1 = opt.use_r1 ? motion.r1 : Vec3::Zero();
     const SegmentEstimate& est = filter.step(in);
     res.flags_seen |= est.diagnostics.flags;

@@ -109,6 +109,11 @@ ParamTable<QuatRateEkf::Settings> QuatRateEkf::parameter_table(AccelerometerMode
                         "free base (a1 unknown): a1 is taken as zero and this sigma is added in "
                         "quadrature to acc_noise; default 3 m/s^2, trunk acceleration in walking"),
            &S::free_base_acc_noise);
+    t.bind(param_double("acc_heading", 1.0, "1", 0.0, 1.0,
+                        "share of the accelerometer rows' heading sensitivity kept: 1 = the "
+                        "paper (the horizontal modelled acceleration corrects the heading); 0 = "
+                        "rows blind to the heading (inclination, w, w_dot only)"),
+           &S::acc_heading);
   }
   return t;
 }
@@ -573,8 +578,10 @@ void QuatRateEkf::gather(const FilterInput& in, const InputValidity& v, Batch* b
       use_rows(R::kAcc, R::kAccDim);
       // The joint acceleration handed on (eqs 8-11) observes the heading relative to the
       // parent: a rotation by phi about Earth Y moves h_a by phi S_R^T (e_y x E_a1), so these
-      // rows carry heading information when the horizontal |E_a1| exceeds their sigma.
+      // rows carry heading information when the horizontal |E_a1| exceeds their sigma (and
+      // acc_heading keeps it).
       if (st.motion_bias.time > 0.0 && model_ == AccelerometerModel::kKinematic && in.a1_known &&
+          st.acc_heading > 0.0 &&
           ctx.a1_earth[0] * ctx.a1_earth[0] + ctx.a1_earth[2] * ctx.a1_earth[2] > av) {
         motion_bias_.note_heading_observed();
       }
@@ -647,8 +654,20 @@ double QuatRateEkf::update(const Batch& b) {
     downdate(&P_core_, k, pb);         // eq 24
   };
   const bool acc_q_only = model_ != AccelerometerModel::kKinematic;
-  for (int i = R::kAcc; i < R::kAcc + R::kAccDim; ++i) {
-    if (b.use[i]) row_update(b.H.row(i), b.y[i], b.r[i], acc_q_only);
+  if (settings_.acc_heading >= 1.0 || acc_q_only) {
+    for (int i = R::kAcc; i < R::kAcc + R::kAccDim; ++i) {
+      if (b.use[i]) row_update(b.H.row(i), b.y[i], b.r[i], acc_q_only);
+    }
+  } else {
+    // acc_heading < 1 (header): each row's q columns along the heading direction scaled by it.
+    const Vec4 d = heading_direction(x_.segment<4>(kQuat));
+    const double drop = 1.0 - settings_.acc_heading;
+    for (int i = R::kAcc; i < R::kAcc + R::kAccDim; ++i) {
+      if (!b.use[i]) continue;
+      CoreRow hi = b.H.row(i);
+      hi.tail<4>() -= (drop * hi.tail<4>().dot(d.transpose())) * d.transpose();
+      row_update(hi, b.y[i], b.r[i], false);
+    }
   }
   for (int i = R::kMag; i < R::kMag + R::kMagDim; ++i) {
     if (b.use[i]) row_update(b.H.row(i), b.y[i], b.r[i], true);

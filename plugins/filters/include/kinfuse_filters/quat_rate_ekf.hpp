@@ -31,6 +31,15 @@
 //    (kMagRejected, kMagDisturbed).
 //  - Accelerometer: the AccelerometerGate (innovation gate, tighter for a free segment, with a
 //    timeout and adaptive noise) rejects impacts and sustained translation (kAccRejected).
+//  - Accelerometer and heading (`acc_heading`, model_ekf): with `use` (the paper) the
+//    accelerometer rows also correct the heading, through the horizontal part of the modelled
+//    acceleration (a1 and the lever-arm terms, eq 2). With `off` the q columns of each
+//    accelerometer row are projected normal to the heading direction L([0, e_y]) q̂ (the q
+//    change of a rotation about Earth Y), so the row is blind to the heading: the accelerometer
+//    corrects the inclination, w and w_dot only, and the heading comes from the magnetometer,
+//    the joint constraints and the gyroscope. That is the right model when the horizontal
+//    prediction error is not noise but a bias correlated with the motion (soft-tissue motion
+//    of the IMU and a1 handed on from a segment that has it).
 //  - Rest (RestDetector): the gyro bias subtracted from S_w is re-estimated while at rest
 //    (kAtRest).
 //  - Gyroscope bias in motion (MotionBias, `motion_bias_time` > 0; off by default, the paper's
@@ -116,6 +125,7 @@ class QuatRateEkf : public Filter, public OrientationCorrectable {
     bool use_mag = true;                            ///< use_magnetometer
     bool use_startup_bias = true;                   ///< use_startup_bias
     MagUpdate mag_update = MagUpdate::kFullVector;  ///< mag_update
+    double acc_heading = 1.0;                       ///< acc_heading, 1 (model_ekf only)
     AccelerometerGate::Settings acc;                ///< acc_gate, free_acc_gate, ...
     MagDisturbanceDetector::Settings mag;           ///< mag_norm_gate, mag_dip_gate, ...
     RestDetector::Settings rest;                    ///< rest_detection, ...
