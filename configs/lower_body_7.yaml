@@ -34,10 +34,8 @@ startup:
 # field always (the default before, e.g. --set r_foot.magnetometer=off). `--set
 # '*.magnetometer=use' --set 'joints.*.constraint=none' --set startup.heading=per_segment`
 # gives the paper's chain (configs/lower_body_7_paper.yaml also has the paper's filters).
-# Magnetometer-free (docs/joint_constraints.md): --set '*.magnetometer=off' --set
-# 'filter_defaults.model_ekf.quat_process_noise=0.008' (without any field only the accelerometer
-# bounds the attitude error of the gyro bias walk; 0.008 keeps the relative headings level over
-# 15 min).
+# Magnetometer-free: configs/lower_body_7_magfree.yaml (this chain with every magnetometer off
+# and model_ekf's gyroscope bias estimated in motion; docs/joint_constraints.md section 4).
 
 # Parameters of every segment whose filter is model_ekf, beneath its own filter_params
 # (`kinfuse plugins show model_ekf` lists them; another filter, e.g. --set '*.filter=mekf',
@@ -149,11 +147,26 @@ joints:                      # each joint's centre is the point of that name in 
     distal: r_foot
     angles: ankle_right      # clinical sign preset (dorsiflexion +)
     constraint: hinge        # none (default, the paper) | hinge | spherical (issue 12)
-    constraint_params: {axis_proximal: [0, 0, 1], axis_distal: [0, 0, 1]}  # segment Z (ISB;
+    constraint_params: {axis_proximal: [0, 0, 1], axis_distal: [0, 0, 1],  # segment Z (ISB;
+                        heading_std: 0.0175, correlation_time: 0.3}
                              # `kinfuse calibrate` aligns Z with the axis); the ankle as an
-                             # approximate hinge; other keys: docs/joint_constraints.md
-  - {name: r_knee, proximal: r_thigh, distal: r_shank, angles: knee_right, constraint: hinge}
+                             # approximate hinge. heading_std 1 deg per observation, one
+                             # independent observation per 0.3 s (plugin defaults 5 deg, 1 s):
+                             # a flexing hinge whose axis is known to a degree or two fixes the
+                             # relative heading that well, and it must outweigh the heading the
+                             # accelerometer rows take from the joint acceleration handed on,
+                             # which soft-tissue motion of the IMUs biases. Measured
+                             # (docs/joint_constraints.md, "Hinge weight"; joint medians, mean /
+                             # worst): 10 walks with soft tissue, rotation 3.16/8.56 -> 1.99/8.46,
+                             # adduction 1.26/3.14 -> 1.06/2.34, segments 1.67/3.14 -> 1.53/2.94;
+                             # 16 without, flexion 0.47/1.12 -> 0.47/1.13, rotation 0.35/1.13 ->
+                             # 0.30/1.36, segments 0.52/1.45 -> 0.59/1.26. Other keys:
+                             # docs/joint_constraints.md
+  - {name: r_knee, proximal: r_thigh, distal: r_shank, angles: knee_right, constraint: hinge,
+     constraint_params: {heading_std: 0.0175, correlation_time: 0.3}}
   - {name: r_hip, proximal: hat, distal: r_thigh, angles: hip_right, constraint: spherical}
   - {name: l_hip, proximal: hat, distal: l_thigh, angles: hip_left, constraint: spherical}
-  - {name: l_knee, proximal: l_thigh, distal: l_shank, angles: knee_left, constraint: hinge}
-  - {name: l_ankle, proximal: l_shank, distal: l_foot, angles: ankle_left, constraint: hinge}
+  - {name: l_knee, proximal: l_thigh, distal: l_shank, angles: knee_left, constraint: hinge,
+     constraint_params: {heading_std: 0.0175, correlation_time: 0.3}}
+  - {name: l_ankle, proximal: l_shank, distal: l_foot, angles: ankle_left, constraint: hinge,
+     constraint_params: {heading_std: 0.0175, correlation_time: 0.3}}

@@ -16,6 +16,9 @@
 # best (30 s alone: 0.41 deg growth, 1.19 deg add/rot). On 2-min lab-like walks (10 deg mount
 # and 3 cm lever-arm errors, exact description) it is on par with '*.magnetometer=off':
 # without soft tissue flexion 0.50 / 0.49 deg mean, add/rot 0.48 / 0.51 mean, 1.11 / 0.96 worst.
+# The hinges keep the plugin's weights (heading_std 5 deg, correlation_time 1 s): the heavier
+# hinges of lower_body_7.yaml (1 deg, 0.3 s) measured worse here (worst growth 0.64 deg, worst
+# add/rot 1.55 deg on the same seven walks).
 kinfuse_topology: 1          # schema version (required, 1)
 name: lower_body_7_magfree   # free text, shown in outputs
 description: "The 7-segment lower body of lower_body_7.yaml without any magnetometer"
