@@ -299,8 +299,7 @@ Trial compare_job_py(const VariantTuple& v, const VariantTuple& r, double skip,
   const auto paths = paths_of(plugin_paths);
   py::gil_scoped_release nogil;
   t.result = compare_job(variant_of(std::get<0>(v), std::get<1>(v), std::get<2>(v)),
-                         recording_of(std::get<0>(r), std::get<1>(r), std::get<2>(r)), skip,
-                         paths);
+                         recording_of(std::get<0>(r), std::get<1>(r), std::get<2>(r)), skip, paths);
   return t;
 }
 
