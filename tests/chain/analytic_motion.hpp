@@ -15,6 +15,8 @@
 #pragma once
 
 #include <cmath>
+#include <sstream>
+#include <string>
 #include <vector>
 
 #include "kinfuse/kinematics.hpp"
@@ -63,6 +65,31 @@ inline std::vector<SegmentMotion> chain_motion(int segments) {
                Vec3(0.0, 0.20, 0.03)});
   m.resize(static_cast<std::size_t>(segments));
   return m;
+}
+
+/// The analytic knee of the constraint tests: shank (segment 0, entered at the ankle) and thigh
+/// (segment 1) joined at the knee, a hinge about segment Z in both frames. The thigh swings about
+/// Z (amplitude `swing`), the knee flexes about the same axis (amplitude `flex`), both at 0.9 Hz;
+/// the body faces 30 deg about Earth Y.
+inline std::vector<SegmentMotion> knee_motion(double swing, double flex) {
+  const Quat facing(Eigen::AngleAxisd(30.0 * M_PI / 180.0, Vec3::UnitY()));
+  const double w = 2.0 * M_PI * 0.9;
+  std::vector<SegmentMotion> m(2);
+  // Shank: R0 = facing * Rz(a) * Rz(-b) (knee flexion bends the shank backwards).
+  m[0] = {facing,          Vec3::UnitZ(),          -Vec3::UnitZ(),       {swing, w, 0.0},
+          {flex, w, -1.2}, Vec3(0.0, -0.22, 0.05), Vec3(0.0, 0.22, 0.05)};
+  // Thigh: R1 = facing * Rz(a).
+  m[1] = {facing,        Vec3::UnitZ(),          Vec3::UnitX(),        {swing, w, 0.0},
+          {0.0, w, 0.0}, Vec3(0.0, -0.24, 0.07), Vec3(0.0, 0.20, 0.07)};
+  return m;
+}
+
+/// A vector as a YAML flow list at full precision ("[x, y, z]"), for topologies written by tests.
+inline std::string vec(const Vec3& v) {
+  std::ostringstream os;
+  os.precision(17);
+  os << "[" << v.x() << ", " << v.y() << ", " << v.z() << "]";
+  return os.str();
 }
 
 /// Orientation, segment frame -> Earth.

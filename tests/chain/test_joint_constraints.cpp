@@ -22,29 +22,10 @@ using test::SegmentMotion;
 constexpr double kDeg = M_PI / 180.0;
 constexpr double kDt = 0.01;
 
-std::string vec(const Vec3& v) {
-  std::ostringstream os;
-  os.precision(17);
-  os << "[" << v.x() << ", " << v.y() << ", " << v.z() << "]";
-  return os.str();
-}
+using test::vec;
 
-/// Shank s0 (root, contact at the ankle J0) and thigh s1 joined at the knee J1, a hinge about
-/// segment Z in both frames. The thigh swings about Z (amplitude `swing`), the knee flexes about
-/// the same axis (amplitude `flex`), both at 0.9 Hz; the body faces 30 deg about Earth Y.
-std::vector<SegmentMotion> knee_motion(double swing, double flex) {
-  const Quat facing(Eigen::AngleAxisd(30.0 * kDeg, Vec3::UnitY()));
-  const double w = 2.0 * M_PI * 0.9;
-  std::vector<SegmentMotion> m(2);
-  // Shank: R0 = facing * Rz(a) * Rz(-b) (knee flexion bends the shank backwards).
-  m[0] = {facing,          Vec3::UnitZ(),          -Vec3::UnitZ(),       {swing, w, 0.0},
-          {flex, w, -1.2}, Vec3(0.0, -0.22, 0.05), Vec3(0.0, 0.22, 0.05)};
-  // Thigh: R1 = facing * Rz(a).
-  m[1] = {facing,        Vec3::UnitZ(),          Vec3::UnitX(),        {swing, w, 0.0},
-          {0.0, w, 0.0}, Vec3(0.0, -0.24, 0.07), Vec3(0.0, 0.20, 0.07)};
-  return m;
-}
-
+/// The knee of test::knee_motion as a topology: shank s0 (root, contact at the ankle J0) and
+/// thigh s1 joined at the knee J1 with `constraint` (a hinge about segment Z in both frames).
 std::string knee_topology(const std::string& constraint, const std::string& params,
                           const std::string& filter = "gravity_ekf") {
   std::ostringstream os;
@@ -83,7 +64,7 @@ KneeRun run_knee(const std::string& constraint, const std::string& params, doubl
   layout.imu_sources = {"i0", "i1"};
   PluginLoader loader{{KINFUSE_CHAIN_TEST_PLUGIN_DIR, KINFUSE_PLUGIN_OUTPUT_DIR}};
   Chain chain(t, layout, loader);
-  const std::vector<SegmentMotion> m = knee_motion(swing, flex);
+  const std::vector<SegmentMotion> m = test::knee_motion(swing, flex);
   Frame frame;
   frame.resize_for(layout);
   auto fill = [&](double time) {

@@ -26,23 +26,7 @@ constexpr double kDeg = M_PI / 180.0;
 constexpr double kDt = 0.01;
 const Vec3 kField(20.0, -40.0, 5.0);  // Earth field, uT (dip 62 deg)
 
-std::string vec(const Vec3& v) {
-  std::ostringstream os;
-  os.precision(17);
-  os << "[" << v.x() << ", " << v.y() << ", " << v.z() << "]";
-  return os.str();
-}
-
-std::vector<SegmentMotion> knee_motion() {
-  const Quat facing(Eigen::AngleAxisd(30.0 * kDeg, Vec3::UnitY()));
-  const double w = 2.0 * M_PI * 0.9, swing = 0.4, flex = 0.6;
-  std::vector<SegmentMotion> m(2);
-  m[0] = {facing,          Vec3::UnitZ(),          -Vec3::UnitZ(),       {swing, w, 0.0},
-          {flex, w, -1.2}, Vec3(0.0, -0.22, 0.05), Vec3(0.0, 0.22, 0.05)};
-  m[1] = {facing,        Vec3::UnitZ(),          Vec3::UnitX(),        {swing, w, 0.0},
-          {0.0, w, 0.0}, Vec3(0.0, -0.24, 0.07), Vec3(0.0, 0.20, 0.07)};
-  return m;
-}
+using test::vec;
 
 std::string knee_topology(const std::string& shank_mag, const std::string& thigh_mag) {
   std::ostringstream os;
@@ -78,7 +62,7 @@ MagRun run(const std::string& shank_mag, const std::string& thigh_mag, double be
   layout.imu_sources = {"i0", "i1"};
   PluginLoader loader{{KINFUSE_CHAIN_TEST_PLUGIN_DIR, KINFUSE_PLUGIN_OUTPUT_DIR}};
   Chain chain(t, layout, loader);
-  const std::vector<SegmentMotion> m = knee_motion();
+  const std::vector<SegmentMotion> m = test::knee_motion(0.4, 0.6);
   const Vec3 bent = Quat(Eigen::AngleAxisd(bend, Vec3::UnitY())) * kField;
   Frame frame;
   frame.resize_for(layout);

@@ -22,12 +22,7 @@ using test::SegmentMotion;
 constexpr double kT0 = 0.37;  // start-up time of the analytic runs
 constexpr double kDt = 0.01;
 
-std::string vec(const Vec3& v) {
-  std::ostringstream os;
-  os.precision(17);
-  os << "[" << v.x() << ", " << v.y() << ", " << v.z() << "]";
-  return os.str();
-}
+using test::vec;
 
 std::string quat(const Quat& q) {
   std::ostringstream os;
