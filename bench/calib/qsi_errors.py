@@ -12,6 +12,8 @@ import math
 import re
 import sys
 
+from quaternions import conj, qmul, rotate
+
 
 def q_si(path):
     out, seg = {}, None
@@ -25,21 +27,6 @@ def q_si(path):
         if m and seg:
             out[seg] = [float(v) for v in m.group(1).split(",")]
     return out
-
-
-def qmul(a, b):
-    w1, x1, y1, z1 = a
-    w2, x2, y2, z2 = b
-    return (w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2)
-
-
-def conj(q):
-    return (q[0], -q[1], -q[2], -q[3])
-
-
-def rotate(q, v):
-    return qmul(qmul(q, (0.0,) + tuple(v)), conj(q))[1:]
 
 
 def main():

@@ -17,19 +17,10 @@ import math
 import statistics
 import sys
 
+from quaternions import conj, qmul
+
 JOINTS = ["r_hip", "l_hip", "r_knee", "l_knee", "r_ankle", "l_ankle"]
 SEGMENTS = ["r_foot", "r_shank", "r_thigh", "hat", "l_thigh", "l_shank", "l_foot"]
-
-
-def qmul(a, b):
-    w1, x1, y1, z1 = a
-    w2, x2, y2, z2 = b
-    return (w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2)
-
-
-def conj(q):
-    return (q[0], -q[1], -q[2], -q[3])
 
 
 def rows(path, skip):
