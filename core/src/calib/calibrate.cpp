@@ -9,6 +9,7 @@
 #include <numbers>
 #include <sstream>
 
+#include "../common/median.hpp"
 #include "kinfuse/errors.hpp"
 #include "kinfuse/kinematics.hpp"
 
@@ -165,13 +166,6 @@ Mat3 rotation_from_axes(const Vec3& y_in_imu, const Vec3& z_in_imu) {
   R.row(1) = y.transpose();
   R.row(2) = z.transpose();
   return R;
-}
-
-double median_of(std::vector<double> v) {
-  if (v.empty()) return kMissing;
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
 double angle_deg(const Quat& a, const Quat& b) {

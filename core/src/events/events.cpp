@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <string>
 
+#include "../common/median.hpp"
 #include "kinfuse/errors.hpp"
 #include "kinfuse_core/atomic_file.hpp"
 
@@ -37,13 +38,6 @@ double param_fraction(const RawParams& params, const char* key, double fallback)
                     "' is not a number (gait events use it as a fraction of body weight)");
   }
   return fallback;
-}
-
-double median_of(std::vector<double> v) {
-  if (v.empty()) return kMissing;
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
 }  // namespace
