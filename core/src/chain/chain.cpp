@@ -219,7 +219,7 @@ void Chain::Impl::build_joints() {
 void Chain::Impl::build_constraints() {
   mag_mode.assign(segments.size(), kMagUse);
   mag_cov.assign(segments.size(), nullptr);
-  mag_gates.assign(segments.size(), mag_gate_start(mag_settings));
+  mag_gates.assign(segments.size(), MagGateState{});
   for (std::size_t s = 0; s < segments.size(); ++s) {
     const std::string& m = topology.segments[s].magnetometer;
     mag_mode[s] = m == "off" ? kMagOff : m == "auto" ? kMagAuto : kMagUse;
@@ -644,7 +644,7 @@ void Chain::initialise(const std::vector<StillPeriod>& still, double t_previous)
     if (!started[s]) start(s);
   }
   for (std::size_t s = 0; s < m.segments.size(); ++s) {
-    m.mag_gates[s] = mag_gate_start(m.mag_settings);
+    m.mag_gates[s] = MagGateState{};  // withheld, covariance due, no sample yet
     m.out.mag_used[s] = m.mag_mode[s] == kMagUse ? 1 : 0;
   }
   for (std::size_t j = 0; j < m.joints.size(); ++j) {

@@ -23,12 +23,6 @@ MagReference mag_reference(const Vec3& field_earth) {
   return r;
 }
 
-MagGateState mag_gate_start(const MagGateSettings&) {
-  MagGateState st;
-  st.since_covariance = -1.0;
-  return st;
-}
-
 Quat advance(const Quat& q, const Vec3& gyr, double dt) {
   if (!all_finite(gyr)) return q;
   const Vec3 h = 0.5 * dt * gyr;

@@ -45,19 +45,16 @@ MagReference mag_reference(const Vec3& field_earth);
 
 /// One auto segment's running state.
 struct MagGateState {
-  bool used = false;              ///< decision of the last sample
-  double consistent_time = 0.0;   ///< s the field has been consistent while withheld
-  double heading = 0.0;           ///< smoothed heading deviation from the reference, rad
-  double dip = 0.0;               ///< smoothed dip deviation, rad
-  double norm = 0.0;              ///< smoothed relative norm deviation, 1
-  double var_heading = 0.0;       ///< the filter's heading variance (Earth Y), rad^2
-  double var_tilt = 0.0;          ///< the filter's mean tilt variance (Earth X, Z), rad^2
-  double since_covariance = 0.0;  ///< s since the covariance was read (<0: read now)
-  bool started = false;           ///< the smoothing has its first sample
+  bool used = false;               ///< decision of the last sample
+  double consistent_time = 0.0;    ///< s the field has been consistent while withheld
+  double heading = 0.0;            ///< smoothed heading deviation from the reference, rad
+  double dip = 0.0;                ///< smoothed dip deviation, rad
+  double norm = 0.0;               ///< smoothed relative norm deviation, 1
+  double var_heading = 0.0;        ///< the filter's heading variance (Earth Y), rad^2
+  double var_tilt = 0.0;           ///< the filter's mean tilt variance (Earth X, Z), rad^2
+  double since_covariance = -1.0;  ///< s until the covariance is read (<0: read now)
+  bool started = false;            ///< the smoothing has its first sample
 };
-
-/// The state at start-up: withheld, covariance due, no sample yet.
-MagGateState mag_gate_start(const MagGateSettings& s);
 
 /// Tests one field sample `mag` (segment frame) with the prior orientation `q_prior` (E_q) and
 /// updates `state`; returns whether the sample may be handed to the filter. A non-finite sample
