@@ -513,17 +513,12 @@ void QuatRateEkf::gather(const FilterInput& in, const InputValidity& v, Batch* b
   FilterDiagnostics& diag = estimate_.diagnostics;
   // Rest and the online gyro bias, then the gyro rows of z (eq 18) and the differentiated rate.
   const bool in_motion_bias = st.motion_bias.time > 0.0;
+  // With the bias also moving in motion, a rest refines the current estimate, not the
+  // detector's own (which does not know what the bias did in motion).
+  if (in_motion_bias) rest_.set_bias(gyro_bias_);
   if (v.gyr_ok && v.acc_ok && rest_.update(st.rest, in.gyr, in.acc, in.dt)) {
-    if (in_motion_bias) {
-      // RestDetector's low-pass, started from the current (motion) estimate instead of the
-      // detector's own, which does not know what the bias did in motion.
-      gyro_bias_ += rest_bias_gain_(in.dt, st.rest.bias_tau) * (in.gyr - gyro_bias_);
-      const double n = gyro_bias_.norm();
-      if (n > st.rest.max_bias) gyro_bias_ *= st.rest.max_bias / n;
-      motion_bias_.anchor();
-    } else {
-      gyro_bias_ = rest_.bias();
-    }
+    gyro_bias_ = rest_.bias();
+    if (in_motion_bias) motion_bias_.anchor();
     diag.flags |= FilterFlag::kAtRest;
   } else if (in_motion_bias && v.gyr_ok) {
     // The corrections of the last step, from its prior to its posterior (after any

@@ -285,6 +285,9 @@ class RestDetector {
     rest_time_ = 0.0;
     at_rest_ = false;
   }
+  /// Continues from the bias estimate `bias` (rad/s), the rest state kept: for a filter whose
+  /// bias also moves in motion, so that the next rest refines that estimate.
+  void set_bias(const Vec3& bias) { bias_ = bias; }
   /// Feeds one raw gyroscope and accelerometer sample, dt after the last. Returns whether the
   /// sensor is at rest (and the bias estimate was updated).
   bool update(const Settings& s, const Vec3& gyr, const Vec3& acc, double dt);

@@ -259,7 +259,6 @@ class QuatRateEkf : public Filter, public OrientationCorrectable {
   MagDisturbanceDetector mag_detector_;
   RestDetector rest_;
   MotionBias motion_bias_;
-  LowpassGainCache rest_bias_gain_;  // the rest low-pass when the bias also moves in motion
   SegmentEstimate estimate_;
 };
 
