@@ -649,20 +649,19 @@ double QuatRateEkf::update(const Batch& b) {
     downdate(&P_core_, k, pb);         // eq 24
   };
   const bool acc_q_only = model_ != AccelerometerModel::kKinematic;
-  if (settings_.acc_heading >= 1.0 || acc_q_only) {
-    for (int i = R::kAcc; i < R::kAcc + R::kAccDim; ++i) {
-      if (b.use[i]) row_update(b.H.row(i), b.y[i], b.r[i], acc_q_only);
+  // acc_heading < 1 (header): each row's q columns along the heading direction scaled by it.
+  const bool scale_heading = settings_.acc_heading < 1.0 && !acc_q_only;
+  const double drop = 1.0 - settings_.acc_heading;
+  const Vec4 d = scale_heading ? heading_direction(x_.segment<4>(kQuat)) : Vec4::Zero();
+  for (int i = R::kAcc; i < R::kAcc + R::kAccDim; ++i) {
+    if (!b.use[i]) continue;
+    if (!scale_heading) {
+      row_update(b.H.row(i), b.y[i], b.r[i], acc_q_only);
+      continue;
     }
-  } else {
-    // acc_heading < 1 (header): each row's q columns along the heading direction scaled by it.
-    const Vec4 d = heading_direction(x_.segment<4>(kQuat));
-    const double drop = 1.0 - settings_.acc_heading;
-    for (int i = R::kAcc; i < R::kAcc + R::kAccDim; ++i) {
-      if (!b.use[i]) continue;
-      CoreRow hi = b.H.row(i);
-      hi.tail<4>() -= (drop * hi.tail<4>().dot(d.transpose())) * d.transpose();
-      row_update(hi, b.y[i], b.r[i], false);
-    }
+    CoreRow hi = b.H.row(i);
+    hi.tail<4>() -= (drop * hi.tail<4>().dot(d.transpose())) * d.transpose();
+    row_update(hi, b.y[i], b.r[i], false);
   }
   for (int i = R::kMag; i < R::kMag + R::kMagDim; ++i) {
     if (b.use[i]) row_update(b.H.row(i), b.y[i], b.r[i], true);
