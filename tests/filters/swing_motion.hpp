@@ -99,6 +99,8 @@ struct RunOptions {
   double acc_noise = 0.03;         ///< m/s^2 per sample
   double mag_noise = 0.5;          ///< uT per sample
   Vec3 gyro_bias = Vec3::Zero();   ///< constant, not in the still period, rad/s
+  Vec3 a1_bias = Vec3::Zero();     ///< constant error of the E_a1 handed on (a parent's model
+                                   ///< error, e.g. soft tissue), m/s^2
   bool use_r1 = true;              ///< hand r1 to the filter
   unsigned seed = 1;
   int record_every = 1;  ///< keep every n-th sample's errors
@@ -162,7 +164,7 @@ RunResult run_filter(Filter& filter, const Motion& motion, const RunOptions& opt
     in.gyr = m.omega + opt.gyro_bias + noise(opt.gyro_noise);
     in.acc = m.acc + noise(opt.acc_noise);
     in.mag = m.mag + noise(opt.mag_noise);
-    in.a1_earth = m.a1_earth;  // exact (zero for a fixed pivot, eq 27)
+    in.a1_earth = m.a1_earth + opt.a1_bias;  // exact unless biased (zero for a fixed pivot)
     in.r1 = opt.use_r1 ? motion.r1 : Vec3::Zero();
     const SegmentEstimate& est = filter.step(in);
     res.flags_seen |= est.diagnostics.flags;

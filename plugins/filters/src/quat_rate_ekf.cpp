@@ -114,6 +114,13 @@ ParamTable<QuatRateEkf::Settings> QuatRateEkf::parameter_table(AccelerometerMode
                         "paper (the horizontal modelled acceleration corrects the heading); 0 = "
                         "rows blind to the heading (inclination, w, w_dot only)"),
            &S::acc_heading);
+    t.bind(param_double("acc_model_mean_time", 0.0, "s", 0.0, 1e4,
+                        "time constant of the running mean of the modelled IMU acceleration "
+                        "(E_a1 + the lever-arm terms, Earth frame) that is taken out of the "
+                        "accelerometer rows: over seconds a walking body point does not "
+                        "accelerate on average, so a mean of the model is model error (soft "
+                        "tissue, lever arms); 0 = off (the paper)"),
+           &S::acc_model_mean_time);
   }
   return t;
 }
@@ -469,6 +476,7 @@ void QuatRateEkf::initialise(const StillPeriod& still) {
   field_earth_ = s.field_earth;
   field_dir_earth_ = all_finite(field_earth_) ? field_earth_.normalized() : Vec3::UnitX();
   gyro_bias_ = s.gyro_bias;
+  model_acc_mean_.setZero();
   P_core_.setZero();
   P_core_.diagonal().segment<3>(kOmega).setConstant(st.gyro_noise * st.gyro_noise);
   P_core_.diagonal().segment<3>(kOmegaDot).setConstant(st.p0_omega_dot * st.p0_omega_dot);
@@ -542,6 +550,18 @@ void QuatRateEkf::gather(const FilterInput& in, const InputValidity& v, Batch* b
   ctx.a1_earth = (in.a1_known && all_finite(in.a1_earth)) ? in.a1_earth : Vec3::Zero();
   ctx.r1 = all_finite(in.r1) ? in.r1 : Vec3::Zero();
   ctx.field_dir_earth = field_dir_earth_;
+  if (model_ == AccelerometerModel::kKinematic && st.acc_model_mean_time > 0.0) {
+    // acc_model_mean_time (header): the running mean of E_a1 + R(q-) lever terms (q ⊗ v ⊗ q*
+    // is rotate_inverse_poly of the conjugate) leaves the rows as model error.
+    const Vec4 q = x_.segment<4>(kQuat) / x_.segment<4>(kQuat).norm();
+    const Vec3 lever =
+        lever_arm_acceleration(x_.segment<3>(kOmega), x_.segment<3>(kOmegaDot), ctx.r1);
+    const Vec3 modelled =
+        ctx.a1_earth + rotate_inverse_poly(Vec4(q[0], -q[1], -q[2], -q[3]), lever);
+    model_acc_mean_ +=
+        model_acc_mean_gain_(in.dt, st.acc_model_mean_time) * (modelled - model_acc_mean_);
+    ctx.a1_earth -= model_acc_mean_;
+  }
   Meas h;  // h(x-), eq 23
   linearise(x_, ctx, &h, &b->H);
 

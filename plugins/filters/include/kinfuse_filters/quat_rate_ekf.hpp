@@ -40,6 +40,13 @@
 //    the joint constraints and the gyroscope. That is the right model when the horizontal
 //    prediction error is not noise but a bias correlated with the motion (soft-tissue motion
 //    of the IMU and a1 handed on from a segment that has it).
+//  - Mean of the model (`acc_model_mean_time` τ > 0, model_ekf; 0 = off, the paper): the
+//    accelerometer rows use E_a1 - m instead of E_a1, where m is a first-order running mean
+//    (time constant τ) of the modelled IMU acceleration in Earth, E_a1 + R(q-)(w_dot x r1 +
+//    w x (w x r1)) at the prior. Over τ a walking body point does not accelerate on average
+//    (its mean acceleration is Δv / τ), so m is model error (soft tissue, lever arms, the
+//    root's rolling contact) that would otherwise tilt the segment by about atan(|m| / g);
+//    the rows keep the model's dynamics above 1/τ. m is treated as an input (no Jacobian).
 //  - Rest (RestDetector): the gyro bias subtracted from S_w is re-estimated while at rest
 //    (kAtRest).
 //  - Gyroscope bias in motion (MotionBias, `motion_bias_time` > 0; off by default, the paper's
@@ -126,6 +133,7 @@ class QuatRateEkf : public Filter, public OrientationCorrectable {
     bool use_startup_bias = true;                   ///< use_startup_bias
     MagUpdate mag_update = MagUpdate::kFullVector;  ///< mag_update
     double acc_heading = 1.0;                       ///< acc_heading, 1 (model_ekf only)
+    double acc_model_mean_time = 0.0;               ///< acc_model_mean_time, s (model_ekf; 0 off)
     AccelerometerGate::Settings acc;                ///< acc_gate, free_acc_gate, ...
     MagDisturbanceDetector::Settings mag;           ///< mag_norm_gate, mag_dip_gate, ...
     RestDetector::Settings rest;                    ///< rest_detection, ...
@@ -253,6 +261,8 @@ class QuatRateEkf : public Filter, public OrientationCorrectable {
   Vec3 field_earth_{kMissing, kMissing, kMissing};
   Vec3 field_dir_earth_ = Vec3::UnitX();
   Vec3 gyro_bias_ = Vec3::Zero();
+  Vec3 model_acc_mean_ = Vec3::Zero();  // running mean of the modelled IMU acceleration, Earth
+  LowpassGainCache model_acc_mean_gain_;
   bool heading_free_ = false;  // no magnetometer: the heading is a gauge (no variance along it)
   RateDifferentiator differentiator_;
   AccelerometerGate acc_gate_;

@@ -1,0 +1,78 @@
+// model_ekf's acc_model_mean_time (quat_rate_ekf.hpp): the running mean of the modelled IMU
+// acceleration (E_a1 + the lever-arm terms of eq 2, Earth frame) is taken out of the
+// accelerometer rows. On the analytic swing of swing_motion.hpp (rigid segment, exact r1,
+// 100 Hz, noisy), whose modelled acceleration has zero mean, a constant error of the E_a1 handed
+// on (a parent's model error) tilts the paper's filter towards atan(|error| / g) (the field
+// rows of eq 14 hold part of it back); with the mean taken out the tilt returns to the
+// accelerometer's, and with an exact model the option costs next to nothing.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "filter_factory.hpp"
+#include "swing_motion.hpp"
+
+namespace kinfuse::filters::testing {
+namespace {
+
+using Overrides = std::vector<std::pair<std::string, ParamValue>>;
+
+/// The swing with a pivot that accelerates horizontally, as a parent segment's joint does.
+SwingMotion carried_swing() {
+  SwingMotion m;
+  m.pivot_acc_amp = Vec3(3.0, 1.0, 2.0);  // m/s^2 (gait: a few m/s^2)
+  return m;
+}
+
+/// Median inclination error (deg) after the first `skip` s.
+double inclination_after(const RunResult& r, double skip) {
+  std::vector<double> v;
+  for (std::size_t i = 0; i < r.t.size(); ++i)
+    if (r.t[i] > skip) v.push_back(r.inclination_deg[i]);
+  return median(v);
+}
+
+RunResult run(double mean_time, const Vec3& a1_bias) {
+  ModelEkf f(params_of<ModelEkf>(Overrides{{"acc_model_mean_time", mean_time}}));
+  RunOptions opt;
+  opt.duration = 120.0;
+  opt.a1_bias = a1_bias;
+  return run_filter(f, carried_swing(), opt);
+}
+
+TEST(ModelEkfAccModelMean, AConstantA1ErrorTiltsThePapersFilterAndNotTheMeanFreeOne) {
+  const Vec3 bias(0.6, 0.0, 0.0);  // horizontal, Earth X: atan(0.6 / 9.81) = 3.5 deg alone
+  const RunResult paper = run(0.0, bias);
+  const RunResult mean_free = run(10.0, bias);
+  const double tilt_paper = inclination_after(paper, 60.0);
+  const double tilt_mean_free = inclination_after(mean_free, 60.0);
+  std::printf("inclination error, a1 off by 0.6 m/s^2: paper %.2f deg, mean taken out %.2f deg\n",
+              tilt_paper, tilt_mean_free);
+  // Measured 1.42 deg (between the accelerometer's 3.5 deg and the field's 0) against 0.07 deg.
+  EXPECT_GT(tilt_paper, 1.0);
+  EXPECT_LT(tilt_mean_free, 0.25);
+}
+
+TEST(ModelEkfAccModelMean, WithAnExactModelItCostsAtMostATenthOfADegree) {
+  const RunResult paper = run(0.0, Vec3::Zero());
+  const RunResult mean_free = run(10.0, Vec3::Zero());
+  const double a = inclination_after(paper, 60.0), b = inclination_after(mean_free, 60.0);
+  std::printf("inclination error, exact model: paper %.3f deg, mean taken out %.3f deg\n", a, b);
+  EXPECT_LT(a, 0.5);
+  EXPECT_LT(b, a + 0.1);
+}
+
+TEST(ModelEkfAccModelMean, ZeroIsThePapersFilterBitForBit) {
+  ModelEkf a(params_of<ModelEkf>(Overrides{}));
+  ModelEkf b(params_of<ModelEkf>(Overrides{{"acc_model_mean_time", 0.0}}));
+  RunOptions opt;
+  opt.duration = 20.0;
+  const RunResult ra = run_filter(a, carried_swing(), opt);
+  const RunResult rb = run_filter(b, carried_swing(), opt);
+  ASSERT_EQ(ra.q_est.size(), rb.q_est.size());
+  for (std::size_t i = 0; i < ra.q_est.size(); ++i)
+    ASSERT_EQ(ra.q_est[i].coeffs(), rb.q_est[i].coeffs()) << "sample " << i;
+}
+
+}  // namespace
+}  // namespace kinfuse::filters::testing
