@@ -45,8 +45,17 @@ startup:
 # 0.004 lets the heading of a segment without magnetometer follow the gyro-bias walk. Measured
 # better than the plugin defaults on every aggregate of five simulated sets (README, "What was
 # measured"); `--set filter_defaults.model_ekf={}` gives the plugin defaults.
+# Soft tissue (docs/joint_constraints.md, "Model error with a mean"): over half a minute a
+# walking body point does not accelerate on average, so the mean of the modelled IMU
+# acceleration (E_a1 + lever-arm terms, eq 2) is model error, and acc_model_mean_time 30 takes
+# it out of the accelerometer rows (the paper: 0). The feet keep it in: a root foot's stance
+# prediction (a1 = 0 at the contact, eq 27) needs no correction, and a mean over the whole cycle
+# would move swing-phase error into it (measured worse). acc_heading 0: the leg segments'
+# accelerometer rows do not turn their headings (soft tissue biases the a1 handed along the leg;
+# their headings come from magnetometers and hinges); the HAT keeps the paper's rows (1).
 filter_defaults:
-  model_ekf: {acc_noise: 0.7, acc_adaptive_noise: 0.2, quat_process_noise: 0.004}
+  model_ekf: {acc_noise: 0.7, acc_adaptive_noise: 0.2, quat_process_noise: 0.004,
+              acc_model_mean_time: 30, acc_heading: 0}
 
 switching:
   policy: toe_off            # SwitchingPolicy plugin: toe_off (paper) | max_load | fixed
@@ -68,7 +77,8 @@ segments:                    # configuration order = the RL walk order of the pa
       imu_height: 0.05       # height h of the IMU above the sole, m (required, eq 28)
       default_cop: [0.05, 0.0, 0.0]  # COP used when the insole sample is missing, m (default 0)
     filter: model_ekf        # Filter plugin: the paper's EKF
-    filter_params: {}        # its own parameters, over filter_defaults (above)
+    filter_params: {acc_model_mean_time: 0}  # over filter_defaults (above): the foot keeps
+                             # the paper's rows whole (see the note on filter_defaults)
     magnetometer: auto       # used while its field agrees with the trusted ones (issue 12;
                              # use (default) | off | auto)
   - name: r_shank
@@ -102,7 +112,7 @@ segments:                    # configuration order = the RL walk order of the pa
         r_hip: [0.10, -0.08, 0.085]
         l_hip: [0.10, -0.08, -0.085]
     filter: model_ekf
-    filter_params: {}
+    filter_params: {acc_heading: 1}  # the paper's heading rows (see filter_defaults)
   - name: l_thigh
     imu: l_thigh
     model: rigid
@@ -137,7 +147,7 @@ segments:                    # configuration order = the RL walk order of the pa
       imu_height: 0.05
       default_cop: [0.05, 0.0, 0.0]
     filter: model_ekf
-    filter_params: {}
+    filter_params: {acc_model_mean_time: 0}  # as r_foot
     magnetometer: auto       # used while its field agrees with the trusted ones (issue 12;
                              # use (default) | off | auto)
 

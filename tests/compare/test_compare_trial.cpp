@@ -1,10 +1,12 @@
 // One compare job in process on simulated walks (recordings made by `kinfuse simulate`): the
 // gait-lab outputs (events, % gait cycle curves, ROM / peak errors, Bland-Altman, windows,
 // --score-skip, the steady "one stride"), the plausibility check on three deliberate mistakes
-// (issue 16 item 8), and the single right leg of issue 16 item 10.
+// (issue 16 item 8), the single right leg of issue 16 item 10, and the default chain under
+// soft-tissue artefacts (issues 11 and 12: acc_model_mean_time, acc_heading).
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -258,6 +260,64 @@ TEST_F(SimulatedWalk, SingleRightLegErrsOnlyThroughTheFloorFieldNotThroughItsSwi
   EXPECT_GT(row(common, "r_knee", "flex", "all")->score.abs_error.median,
             2.0 * row(lab, "r_knee", "flex", "all")->score.abs_error.median);
   EXPECT_LT(row(nomag, "r_knee", "flex", "all")->score.abs_error.median, 1.0);
+}
+
+// A lab-like walk: 2 minutes, seed 3, IMUs 10 deg off, 3 cm lever-arm errors, soft-tissue
+// artefacts, the true (mean) mounting in the description. Seed 3 is the one whose hips' rotation
+// the chain lost before (docs/joint_constraints.md, "Model error with a mean").
+class SoftTissueWalk : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new fs::path(fs::temp_directory_path() /
+                        ("kinfuse-soft-tissue-" + std::to_string(::getpid())));
+    fs::create_directories(*dir_);
+    const std::string cmd = kExe +
+                            " simulate --minutes 2 --seed 3 --mount-error-deg 10 "
+                            "--lever-arm-error-cm 3 --soft-tissue --exact-description "
+                            "--trial sta --quiet --out " +
+                            dir_->string() + " > /dev/null 2>&1";
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  }
+  static void TearDownTestSuite() {
+    fs::remove_all(*dir_);
+    delete dir_;
+  }
+  static TrialResult run(const std::string& variant_text) {
+    return run_trial(parse_variant(variant_text), parse_recording((*dir_ / "sta.csv").string()),
+                     CompareOptions{});
+  }
+  static double worst(const TrialResult& r, const std::vector<std::string>& targets,
+                      const std::string& axis) {
+    double w = 0.0;
+    for (const auto& t : targets) w = std::max(w, row(r, t, axis, "all")->score.abs_error.median);
+    return w;
+  }
+
+ private:
+  static fs::path* dir_;
+};
+fs::path* SoftTissueWalk::dir_ = nullptr;
+
+TEST_F(SoftTissueWalk, DefaultChainKeepsTheHipsRotationThatTheMeanOfTheModelTurnedBefore) {
+  const std::string config = (kSource / "configs" / "lower_body_7.yaml").string();
+  const TrialResult now = run("default=" + config);
+  // The chain's filters as before acc_model_mean_time and acc_heading (2026-12-19).
+  const TrialResult before = run("before=" + config +
+                                 ",filter_defaults.model_ekf.acc_model_mean_time=0"
+                                 ",filter_defaults.model_ekf.acc_heading=1,hat.filter_params={}");
+  ASSERT_TRUE(now.error.empty()) << now.error;
+  ASSERT_TRUE(before.error.empty()) << before.error;
+  const std::vector<std::string> hips{"r_hip", "l_hip"};
+  const std::vector<std::string> joints{"r_hip", "l_hip", "r_knee", "l_knee", "r_ankle", "l_ankle"};
+  const std::vector<std::string> segments{"r_foot",  "r_shank", "r_thigh", "hat",
+                                          "l_thigh", "l_shank", "l_foot"};
+  // Measured: hips' rotation 8.46 -> 1.65 deg; adduction 2.28 -> 2.03; flexion 2.19 -> 1.34;
+  // segment orientations 2.94 -> 2.75 (the artefact's own floor on this walk: 2.77).
+  EXPECT_GT(worst(before, hips, "rot"), 6.0);
+  EXPECT_LT(worst(now, hips, "rot"), 2.5);
+  EXPECT_LT(worst(now, joints, "add"), worst(before, joints, "add"));
+  EXPECT_LT(worst(now, joints, "flex"), 1.8);
+  EXPECT_LT(worst(now, segments, "orientation"), 3.0);
 }
 
 }  // namespace
