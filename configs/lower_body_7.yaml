@@ -50,12 +50,13 @@ startup:
 # acceleration (E_a1 + lever-arm terms, eq 2) is model error, and acc_model_mean_time 30 takes
 # it out of the accelerometer rows (the paper: 0). The feet keep it in: a root foot's stance
 # prediction (a1 = 0 at the contact, eq 27) needs no correction, and a mean over the whole cycle
-# would move swing-phase error into it (measured worse). acc_heading 0: the leg segments'
-# accelerometer rows do not turn their headings (soft tissue biases the a1 handed along the leg;
-# their headings come from magnetometers and hinges); the HAT keeps the paper's rows (1).
+# would move swing-phase error into it (measured worse). acc_heading 0.1: the leg segments'
+# accelerometer rows keep a tenth of their heading sensitivity (soft tissue biases the a1 handed
+# along the leg; their headings come from magnetometers and hinges, and the tenth bounds the
+# drift of a leg whose field is withheld); the HAT keeps the paper's rows (1).
 filter_defaults:
   model_ekf: {acc_noise: 0.7, acc_adaptive_noise: 0.2, quat_process_noise: 0.004,
-              acc_model_mean_time: 30, acc_heading: 0}
+              acc_model_mean_time: 30, acc_heading: 0.1}
 
 switching:
   policy: toe_off            # SwitchingPolicy plugin: toe_off (paper) | max_load | fixed

@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -311,8 +312,14 @@ TEST_F(SoftTissueWalk, DefaultChainKeepsTheHipsRotationThatTheMeanOfTheModelTurn
   const std::vector<std::string> joints{"r_hip", "l_hip", "r_knee", "l_knee", "r_ankle", "l_ankle"};
   const std::vector<std::string> segments{"r_foot",  "r_shank", "r_thigh", "hat",
                                           "l_thigh", "l_shank", "l_foot"};
-  // Measured: hips' rotation 8.46 -> 1.65 deg; adduction 2.28 -> 2.03; flexion 2.19 -> 1.34;
-  // segment orientations 2.94 -> 2.75 (the artefact's own floor on this walk: 2.77).
+  std::printf(
+      "worst medians before / now: hips' rotation %.2f / %.2f, adduction %.2f / %.2f, "
+      "flexion %.2f / %.2f, segments %.2f / %.2f deg\n",
+      worst(before, hips, "rot"), worst(now, hips, "rot"), worst(before, joints, "add"),
+      worst(now, joints, "add"), worst(before, joints, "flex"), worst(now, joints, "flex"),
+      worst(before, segments, "orientation"), worst(now, segments, "orientation"));
+  // Measured: hips' rotation 8.46 -> 1.77 deg; adduction 2.28 -> 2.01; flexion 2.19 -> 1.35;
+  // segment orientations 2.84 -> 2.75 (the artefact's own floor on this walk: 2.77).
   EXPECT_GT(worst(before, hips, "rot"), 6.0);
   EXPECT_LT(worst(now, hips, "rot"), 2.5);
   EXPECT_LT(worst(now, joints, "add"), worst(before, joints, "add"));
