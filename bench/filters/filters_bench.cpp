@@ -59,6 +59,12 @@ void BM_model_ekf_full_vector(benchmark::State& s) {
 void BM_model_ekf_motion_bias(benchmark::State& s) {  // gyro bias in motion (issue 12)
   run(s, "model_ekf", {{"motion_bias_time", 50.0}});
 }
+void BM_model_ekf_model_mean(benchmark::State& s) {  // mean of the modelled acceleration
+  run(s, "model_ekf", {{"acc_model_mean_time", 30.0}});
+}
+void BM_model_ekf_default_chain(benchmark::State& s) {  // a leg segment of lower_body_7.yaml
+  run(s, "model_ekf", {{"acc_model_mean_time", 30.0}, {"acc_heading", 0.1}});
+}
 void BM_gravity_ekf(benchmark::State& s) {
   run(s, "gravity_ekf", {});
 }
@@ -91,6 +97,8 @@ void BM_vqf(benchmark::State& state) {
 BENCHMARK(BM_model_ekf);
 BENCHMARK(BM_model_ekf_full_vector);
 BENCHMARK(BM_model_ekf_motion_bias);
+BENCHMARK(BM_model_ekf_model_mean);
+BENCHMARK(BM_model_ekf_default_chain);
 BENCHMARK(BM_gravity_ekf);
 BENCHMARK(BM_mekf);
 BENCHMARK(BM_gyro_integration);
