@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <random>
 
 #include "filter_factory.hpp"
 #include "swing_motion.hpp"
@@ -60,6 +61,41 @@ TEST(ModelEkfAccModelMean, WithAnExactModelItCostsAtMostATenthOfADegree) {
   std::printf("inclination error, exact model: paper %.3f deg, mean taken out %.3f deg\n", a, b);
   EXPECT_LT(a, 0.5);
   EXPECT_LT(b, a + 0.1);
+}
+
+TEST(ModelEkfAccModelMean, NanSamplesAndAMissingA1NeitherReachTheMeanNorTheState) {
+  // The default chain's leg settings; one sample in ten has a NaN gyroscope, accelerometer or
+  // a1 (a broken upstream segment), as in test_robustness.cpp.
+  ModelEkf f(params_of<ModelEkf>(Overrides{{"acc_model_mean_time", 30.0}, {"acc_heading", 0.1}}));
+  const SwingMotion motion = carried_swing();
+  f.initialise(startup_still(motion));
+  std::mt19937 rng(5);
+  std::uniform_int_distribution<int> pick(0, 9);
+  double t = 0.0;
+  int flagged = 0;
+  for (int k = 0; k < 12000; ++k) {
+    t += 0.01;
+    const MotionSample m = motion.at(t);
+    FilterInput in;
+    in.dt = 0.01;
+    in.gyr = m.omega;
+    in.acc = m.acc;
+    in.mag = m.mag;
+    in.a1_earth = m.a1_earth;
+    in.r1 = motion.r1;
+    const int p = pick(rng);
+    if (p == 0) in.gyr.x() = kMissing;
+    if (p == 1) in.acc.z() = kMissing;
+    if (p == 2) in.a1_earth.y() = kMissing;
+    const SegmentEstimate& e = f.step(in);
+    ASSERT_TRUE(e.q.coeffs().allFinite() && e.specific_force.allFinite()) << "step " << k;
+    flagged += (p == 1 || p == 2) && e.diagnostics.flags.has(FilterFlag::kAccMissing);
+  }
+  EXPECT_GT(flagged, 1500);
+  double h = 0.0, inclination = 0.0;
+  orientation_errors(f.estimate().q, motion.at(t).q, &h, &inclination);
+  EXPECT_LT(angle_between(f.estimate().q, motion.at(t).q), 1.0 * kDeg);
+  EXPECT_LT(inclination, 0.5);
 }
 
 TEST(ModelEkfAccModelMean, ZeroIsThePapersFilterBitForBit) {

@@ -550,9 +550,10 @@ void QuatRateEkf::gather(const FilterInput& in, const InputValidity& v, Batch* b
   ctx.a1_earth = (in.a1_known && all_finite(in.a1_earth)) ? in.a1_earth : Vec3::Zero();
   ctx.r1 = all_finite(in.r1) ? in.r1 : Vec3::Zero();
   ctx.field_dir_earth = field_dir_earth_;
-  if (model_ == AccelerometerModel::kKinematic && st.acc_model_mean_time > 0.0) {
+  if (model_ == AccelerometerModel::kKinematic && st.acc_model_mean_time > 0.0 && v.acc_ok) {
     // acc_model_mean_time (header): the running mean of E_a1 + R(q-) lever terms (q ⊗ v ⊗ q*
-    // is rotate_inverse_poly of the conjugate) leaves the rows as model error.
+    // is rotate_inverse_poly of the conjugate) leaves the rows as model error. Only steps whose
+    // accelerometer rows are used (sample and E_a1 finite) move the mean.
     const Vec4 q = x_.segment<4>(kQuat) / x_.segment<4>(kQuat).norm();
     const Vec3 lever =
         lever_arm_acceleration(x_.segment<3>(kOmega), x_.segment<3>(kOmegaDot), ctx.r1);
