@@ -357,11 +357,9 @@ QuatRateEkf::CoreCov QuatRateEkf::predict_core_rows(const CoreCov& C, const Quat
 bool QuatRateEkf::heading(const State& x, const Vec3& field_dir_segment,
                           const Vec3& field_dir_earth, double* psi,
                           Eigen::Matrix<double, 1, 4>* H_q) {
-  // m = q S_b q* = rotate_inverse(q*, S_b) with q normalised.
+  // m = q S_b q* with q normalised.
   const Vec4 q = x.segment<4>(kQuat);
-  const double n = q.norm();
-  const Vec4 qn = q / n;
-  const Vec3 m = rotate_inverse_poly(Vec4(qn[0], -qn[1], -qn[2], -qn[3]), field_dir_segment);
+  const Vec3 m = rotate_poly(q / q.norm(), field_dir_segment);
   if (!horizontal_angle(m, field_dir_earth, psi, nullptr)) return false;
   if (H_q != nullptr) *H_q = heading_row(x);
   return true;
@@ -551,14 +549,13 @@ void QuatRateEkf::gather(const FilterInput& in, const InputValidity& v, Batch* b
   ctx.r1 = all_finite(in.r1) ? in.r1 : Vec3::Zero();
   ctx.field_dir_earth = field_dir_earth_;
   if (model_ == AccelerometerModel::kKinematic && st.acc_model_mean_time > 0.0 && v.acc_ok) {
-    // acc_model_mean_time (header): the running mean of E_a1 + R(q-) lever terms (q ⊗ v ⊗ q*
-    // is rotate_inverse_poly of the conjugate) leaves the rows as model error. Only steps whose
-    // accelerometer rows are used (sample and E_a1 finite) move the mean.
-    const Vec4 q = x_.segment<4>(kQuat) / x_.segment<4>(kQuat).norm();
+    // acc_model_mean_time (header): the running mean of E_a1 + R(q-) lever terms leaves the rows
+    // as model error. Only steps whose accelerometer rows are used (sample and E_a1 finite)
+    // move the mean.
+    const Vec4 q = x_.segment<4>(kQuat);
     const Vec3 lever =
         lever_arm_acceleration(x_.segment<3>(kOmega), x_.segment<3>(kOmegaDot), ctx.r1);
-    const Vec3 modelled =
-        ctx.a1_earth + rotate_inverse_poly(Vec4(q[0], -q[1], -q[2], -q[3]), lever);
+    const Vec3 modelled = ctx.a1_earth + rotate_poly(q / q.norm(), lever);
     model_acc_mean_ +=
         model_acc_mean_gain_(in.dt, st.acc_model_mean_time) * (modelled - model_acc_mean_);
     ctx.a1_earth -= model_acc_mean_;

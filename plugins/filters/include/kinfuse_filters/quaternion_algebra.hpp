@@ -78,6 +78,12 @@ inline Vec3 rotate_inverse_poly(const Vec4& q, const Vec3& v) {
   return (w * w - e.squaredNorm()) * v + 2.0 * e.dot(v) * e - 2.0 * w * e.cross(v);
 }
 
+/// q ⊗ [0, v] ⊗ q* (segment to Earth) as a polynomial in q: rotate_inverse_poly of the
+/// conjugate [w, -x, -y, -z].
+inline Vec3 rotate_poly(const Vec4& q, const Vec3& v) {
+  return rotate_inverse_poly(Vec4(q[0], -q[1], -q[2], -q[3]), v);
+}
+
 /// d/dq of rotate_inverse_poly(q, v) (3x4, columns w x y z).
 inline Mat34 rotate_inverse_poly_jacobian(const Vec4& q, const Vec3& v) {
   const double w = q[0];
