@@ -90,6 +90,20 @@ struct StillMotion {
   }
 };
 
+/// The exact, noiseless FilterInput of `m` at time t, sampled dt after the previous one, with r1
+/// and without a1 (E_a1 = 0: the fixed pivot; set it for a moving one).
+template <class Motion>
+FilterInput exact_input(const Motion& m, double t, double dt) {
+  const MotionSample s = m.at(t);
+  FilterInput in;
+  in.dt = dt;
+  in.gyr = s.omega;
+  in.acc = s.acc;
+  in.mag = s.mag;
+  in.r1 = m.r1;
+  return in;
+}
+
 /// Sensor errors and sampling of a simulated run.
 struct RunOptions {
   double duration = 60.0;          ///< s

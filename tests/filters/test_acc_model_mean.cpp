@@ -75,14 +75,8 @@ TEST(ModelEkfAccModelMean, NanSamplesAndAMissingA1NeitherReachTheMeanNorTheState
   int flagged = 0;
   for (int k = 0; k < 12000; ++k) {
     t += 0.01;
-    const MotionSample m = motion.at(t);
-    FilterInput in;
-    in.dt = 0.01;
-    in.gyr = m.omega;
-    in.acc = m.acc;
-    in.mag = m.mag;
-    in.a1_earth = m.a1_earth;
-    in.r1 = motion.r1;
+    FilterInput in = exact_input(motion, t, 0.01);
+    in.a1_earth = motion.at(t).a1_earth;
     const int p = pick(rng);
     if (p == 0) in.gyr.x() = kMissing;
     if (p == 1) in.acc.z() = kMissing;

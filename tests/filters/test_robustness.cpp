@@ -11,17 +11,6 @@
 namespace kinfuse::filters::testing {
 namespace {
 
-FilterInput input_at(const SwingMotion& m, double t, double dt) {
-  const MotionSample s = m.at(t);
-  FilterInput in;
-  in.dt = dt;
-  in.gyr = s.omega;
-  in.acc = s.acc;
-  in.mag = s.mag;
-  in.r1 = m.r1;
-  return in;
-}
-
 bool state_finite(const Filter& f) {
   const SegmentEstimate& e = f.estimate();
   return e.q.coeffs().allFinite() && e.omega.allFinite() && e.omega_dot.allFinite() &&
@@ -40,7 +29,7 @@ TEST(Robustness, NanMeasurementsNeverReachTheStateAndAreFlagged) {
     int flagged_gyr = 0, flagged_acc = 0, flagged_mag = 0;
     for (int k = 0; k < 20000; ++k) {
       t += 0.01;
-      FilterInput in = input_at(motion, t, 0.01);
+      FilterInput in = exact_input(motion, t, 0.01);
       const int p = pick(rng);
       if (p == 0) in.gyr.y() = nan;
       if (p == 1) in.acc = Vec3(nan, 0.0, std::numeric_limits<double>::infinity());
@@ -83,8 +72,8 @@ TEST(Robustness, MissingAccelerometerGivesModelledSpecificForce) {
     auto f = make_filter(name);
     f->initialise(startup_still(motion));
     double t = 0.0;
-    for (int k = 0; k < 3000; ++k) f->step(input_at(motion, t += 0.01, 0.01));
-    FilterInput in = input_at(motion, t += 0.01, 0.01);
+    for (int k = 0; k < 3000; ++k) f->step(exact_input(motion, t += 0.01, 0.01));
+    FilterInput in = exact_input(motion, t += 0.01, 0.01);
     const Vec3 truth = in.acc;
     in.acc = Vec3::Constant(kMissing);
     const SegmentEstimate& e = f->step(in);
@@ -99,10 +88,10 @@ TEST(Robustness, BadTimeStepDoesNothingAndIsFlagged) {
     auto f = make_filter(name);
     f->initialise(startup_still(motion));
     double t = 0.0;
-    for (int k = 0; k < 100; ++k) f->step(input_at(motion, t += 0.01, 0.01));
+    for (int k = 0; k < 100; ++k) f->step(exact_input(motion, t += 0.01, 0.01));
     const Quat before = f->estimate().q;
     for (double dt : {0.0, -0.01, kMissing, std::numeric_limits<double>::infinity()}) {
-      const SegmentEstimate& e = f->step(input_at(motion, t, dt));
+      const SegmentEstimate& e = f->step(exact_input(motion, t, dt));
       EXPECT_TRUE(e.diagnostics.flags.has(FilterFlag::kBadTimeStep)) << name;
       EXPECT_EQ(e.q.coeffs(), before.coeffs()) << name;
     }
@@ -125,11 +114,11 @@ TEST(Robustness, AccelerometerImpactIsRejectedByTheGateLikeAMissingSample) {
     twin->initialise(startup_still(motion));
     double t = 0.0;
     for (int k = 0; k < 500; ++k) {
-      const FilterInput in = input_at(motion, t += 0.01, 0.01);
+      const FilterInput in = exact_input(motion, t += 0.01, 0.01);
       f->step(in);
       twin->step(in);
     }
-    FilterInput in = input_at(motion, t += 0.01, 0.01);
+    FilterInput in = exact_input(motion, t += 0.01, 0.01);
     FilterInput in_missing = in;
     in.acc += Vec3(40.0, 30.0, 0.0);  // a heel-strike-like spike of 50 m/s^2
     in_missing.acc = Vec3::Constant(kMissing);
@@ -148,12 +137,12 @@ TEST(Robustness, DisturbedMagneticFieldIsRejectedByTheNormGateLikeAMissingSample
     twin->initialise(startup_still(motion));
     double t = 0.0;
     for (int k = 0; k < 500; ++k) {
-      const FilterInput in = input_at(motion, t += 0.01, 0.01);
+      const FilterInput in = exact_input(motion, t += 0.01, 0.01);
       f->step(in);
       twin->step(in);
     }
     for (int k = 0; k < 200; ++k) {
-      FilterInput in = input_at(motion, t += 0.01, 0.01);
+      FilterInput in = exact_input(motion, t += 0.01, 0.01);
       FilterInput in_missing = in;
       in.mag = 1.5 * in.mag + Vec3(0.0, 0.0, 20.0);  // a nearby ferromagnetic object
       in_missing.mag = Vec3::Constant(kMissing);
@@ -174,7 +163,7 @@ TEST(Robustness, FreeBaseWithUnknownA1StillTracksTheSwing) {
     double t = 0.0;
     double worst = 0.0;
     for (int k = 0; k < 6000; ++k) {
-      FilterInput in = input_at(motion, t += 0.01, 0.01);
+      FilterInput in = exact_input(motion, t += 0.01, 0.01);
       in.a1_known = false;
       in.a1_earth = Vec3::Constant(kMissing);  // not even finite: must not matter
       const SegmentEstimate& e = f->step(in);
@@ -192,7 +181,7 @@ TEST(Robustness, GyroDropoutIsBridged) {
     f->initialise(startup_still(motion));
     double t = 0.0;
     for (int k = 0; k < 3000; ++k) {
-      FilterInput in = input_at(motion, t += 0.01, 0.01);
+      FilterInput in = exact_input(motion, t += 0.01, 0.01);
       if (k >= 2000 && k < 2005) in.gyr = Vec3::Constant(kMissing);  // 50 ms dropout
       f->step(in);
     }
@@ -212,7 +201,7 @@ TEST(Robustness, CovarianceHasTheDocumentedShape) {
     f->initialise(startup_still(motion));
     EXPECT_EQ(f->covariance().rows(), n) << name;
     EXPECT_EQ(f->covariance().cols(), n) << name;
-    const SegmentEstimate& e = f->step(input_at(motion, 0.01, 0.01));
+    const SegmentEstimate& e = f->step(exact_input(motion, 0.01, 0.01));
     if (n > 0) {
       EXPECT_NEAR(e.diagnostics.covariance_trace, f->covariance().trace(),
                   1e-12 * f->covariance().trace());

@@ -14,17 +14,6 @@ namespace {
 using Ekf = QuatRateEkf;
 using Overrides = std::vector<std::pair<std::string, ParamValue>>;
 
-FilterInput input_at(const SwingMotion& m, double t, double dt) {
-  const MotionSample s = m.at(t);
-  FilterInput in;
-  in.dt = dt;
-  in.gyr = s.omega;
-  in.acc = s.acc;
-  in.mag = s.mag;
-  in.r1 = m.r1;
-  return in;
-}
-
 Ekf::CoreCov random_covariance(std::mt19937& rng) {
   std::normal_distribution<double> n(0.0, 1.0);
   Ekf::CoreCov L;
@@ -72,7 +61,7 @@ TEST(ModelEkfCovariance, DiagnosticTraceEqualsTheTraceOfTheFullCovarianceOnEvery
     std::normal_distribution<double> n01(0.0, 1.0);
     double worst = 0.0;
     for (int k = 1; k <= 1500; ++k) {
-      FilterInput in = input_at(motion, 0.01 * k, 0.01);
+      FilterInput in = exact_input(motion, 0.01 * k, 0.01);
       in.gyr += Vec3(n01(rng), n01(rng), n01(rng)) * (0.3 * kDeg);
       in.acc += Vec3(n01(rng), n01(rng), n01(rng)) * 0.03;
       if (k % 37 == 0) in.mag.setConstant(kMissing);
