@@ -57,22 +57,43 @@ const MetricRow* row(const TrialResult& r, const std::string& target, const std:
   return nullptr;
 }
 
+/// A fresh directory for one fixture's recordings, <tmp>/<stem><pid>.
+fs::path* make_fixture_dir(const std::string& stem) {
+  auto* d = new fs::path(fs::temp_directory_path() / (stem + std::to_string(::getpid())));
+  fs::create_directories(*d);
+  return d;
+}
+
+/// Removes a directory made by make_fixture_dir().
+void remove_fixture_dir(fs::path*& d) {
+  fs::remove_all(*d);
+  delete d;
+  d = nullptr;
+}
+
+/// `kinfuse simulate ARGS --quiet --out OUT`, which must succeed.
+void simulate(const std::string& args, const fs::path& out) {
+  const std::string cmd =
+      kExe + " simulate " + args + " --quiet --out " + out.string() + " > /dev/null 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+}
+
+/// One compare job: the variant (NAME=CONFIG[,key=value...]) on the recording.
+TrialResult run_variant(const std::string& variant_text, const fs::path& rec,
+                        const CompareOptions& opts = {}) {
+  return run_trial(parse_variant(variant_text), parse_recording(rec.string()), opts);
+}
+
 // The simulated recordings, made once for all tests of this file, with the exact IMU mounting
 // (`--exact-description`): these tests check the engine and the report, not the calibration.
 class SimulatedWalk : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new fs::path(fs::temp_directory_path() /
-                        ("kinfuse-compare-trial-" + std::to_string(::getpid())));
-    fs::create_directories(*dir_);
-    const std::string cmd =
-        kExe + " simulate --minutes 3 --seed 4 --exact-description --trial treadmill_4kmh_s4 " +
-        "--quiet --out " + (*dir_ / "sim").string() + " > /dev/null 2>&1";
-    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
-    const std::string lab =
-        kExe + " simulate --minutes 1 --seed 1 --field gait_lab --exact-description --trial lab " +
-        "--quiet --out " + (*dir_ / "sim").string() + " > /dev/null 2>&1";
-    ASSERT_EQ(std::system(lab.c_str()), 0) << lab;
+    dir_ = make_fixture_dir("kinfuse-compare-trial-");
+    ASSERT_NO_FATAL_FAILURE(simulate(
+        "--minutes 3 --seed 4 --exact-description --trial treadmill_4kmh_s4", *dir_ / "sim"));
+    ASSERT_NO_FATAL_FAILURE(simulate(
+        "--minutes 1 --seed 1 --field gait_lab --exact-description --trial lab", *dir_ / "sim"));
     // The same recordings with a description of the right leg only (a description may only
     // name segments the topology has): a symlink beside a trimmed description.
     const fs::path leg = *dir_ / "leg";
@@ -90,17 +111,14 @@ class SimulatedWalk : public ::testing::Test {
       write(leg / (trial + "_description.yaml"), out);
     }
   }
-  static void TearDownTestSuite() {
-    fs::remove_all(*dir_);
-    delete dir_;
-  }
+  static void TearDownTestSuite() { remove_fixture_dir(dir_); }
   static fs::path recording() { return *dir_ / "sim" / "treadmill_4kmh_s4.csv"; }
   static fs::path leg_recording() { return *dir_ / "leg" / "treadmill_4kmh_s4.csv"; }
   static fs::path leg_lab_recording() { return *dir_ / "leg" / "lab.csv"; }
   static fs::path dir() { return *dir_; }
   static TrialResult run(const std::string& variant_text, const fs::path& rec,
                          CompareOptions opts = {}) {
-    return run_trial(parse_variant(variant_text), parse_recording(rec.string()), opts);
+    return run_variant(variant_text, rec, opts);
   }
   static std::string config(const char* name) { return (kSource / "configs" / name).string(); }
 
@@ -269,23 +287,15 @@ TEST_F(SimulatedWalk, SingleRightLegErrsOnlyThroughTheFloorFieldNotThroughItsSwi
 class SoftTissueWalk : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new fs::path(fs::temp_directory_path() /
-                        ("kinfuse-soft-tissue-" + std::to_string(::getpid())));
-    fs::create_directories(*dir_);
-    const std::string cmd = kExe +
-                            " simulate --minutes 2 --seed 3 --mount-error-deg 10 "
-                            "--lever-arm-error-cm 3 --soft-tissue --exact-description "
-                            "--trial sta --quiet --out " +
-                            dir_->string() + " > /dev/null 2>&1";
-    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    dir_ = make_fixture_dir("kinfuse-soft-tissue-");
+    ASSERT_NO_FATAL_FAILURE(
+        simulate("--minutes 2 --seed 3 --mount-error-deg 10 --lever-arm-error-cm 3 --soft-tissue "
+                 "--exact-description --trial sta",
+                 *dir_));
   }
-  static void TearDownTestSuite() {
-    fs::remove_all(*dir_);
-    delete dir_;
-  }
+  static void TearDownTestSuite() { remove_fixture_dir(dir_); }
   static TrialResult run(const std::string& variant_text) {
-    return run_trial(parse_variant(variant_text), parse_recording((*dir_ / "sta.csv").string()),
-                     CompareOptions{});
+    return run_variant(variant_text, *dir_ / "sta.csv");
   }
   static double worst(const TrialResult& r, const std::vector<std::string>& targets,
                       const std::string& axis) {
