@@ -140,4 +140,15 @@ inline Vec3 specific_force(const std::vector<SegmentMotion>& m, std::size_t k, d
   return rotate_inverse(orientation(m[k], t), a - gravity_earth());
 }
 
+/// What IMU k measures at time t (IMU frame = segment frame): its angular rate, its specific
+/// force (eq 6) and the Earth field `field_earth` in its frame.
+inline ImuSample imu_sample(const std::vector<SegmentMotion>& m, std::size_t k, double t,
+                            const Vec3& field_earth) {
+  ImuSample s;
+  s.gyr = omega(m[k], t);
+  s.acc = specific_force(m, k, t);
+  s.mag = rotate_inverse(orientation(m[k], t), field_earth);
+  return s;
+}
+
 }  // namespace kinfuse::test

@@ -69,11 +69,8 @@ KneeRun run_knee(const std::string& constraint, const std::string& params, doubl
   frame.resize_for(layout);
   auto fill = [&](double time) {
     frame.t = time;
-    for (std::size_t k = 0; k < 2; ++k) {
-      frame.imus[k].gyr = test::omega(m[k], time);
-      frame.imus[k].acc = test::specific_force(m, k, time);
-      frame.imus[k].mag = rotate_inverse(test::orientation(m[k], time), Vec3(20, -40, 5));
-    }
+    for (std::size_t k = 0; k < 2; ++k)
+      frame.imus[k] = test::imu_sample(m, k, time, Vec3(20, -40, 5));
   };
   const double t0 = 0.0;
   fill(t0);

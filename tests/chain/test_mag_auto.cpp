@@ -69,10 +69,8 @@ MagRun run(const std::string& shank_mag, const std::string& thigh_mag, double be
   auto fill = [&](double time) {
     frame.t = time;
     for (std::size_t k = 0; k < 2; ++k) {
-      frame.imus[k].gyr = test::omega(m[k], time);
-      frame.imus[k].acc = test::specific_force(m, k, time);
       const Vec3 b = k == 0 && time >= bend_from && time < bend_until ? bent : kField;
-      frame.imus[k].mag = rotate_inverse(test::orientation(m[k], time), b);
+      frame.imus[k] = test::imu_sample(m, k, time, b);
     }
   };
   fill(0.0);

@@ -78,9 +78,10 @@ void fill_frame(const std::vector<SegmentMotion>& m, double t, Frame& frame) {
   frame.t = t;
   for (std::size_t k = 0; k < m.size(); ++k) {
     const Quat q_is = mounting(k).conjugate();  // segment -> IMU
-    frame.imus[k].gyr = rotate(q_is, test::omega(m[k], t));
-    frame.imus[k].acc = rotate(q_is, test::specific_force(m, k, t));
-    frame.imus[k].mag = rotate(q_is, rotate_inverse(test::orientation(m[k], t), Vec3(20, -40, 5)));
+    const ImuSample s = test::imu_sample(m, k, t, Vec3(20, -40, 5));
+    frame.imus[k].gyr = rotate(q_is, s.gyr);
+    frame.imus[k].acc = rotate(q_is, s.acc);
+    frame.imus[k].mag = rotate(q_is, s.mag);
   }
 }
 
