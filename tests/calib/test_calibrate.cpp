@@ -82,6 +82,22 @@ TEST(Calibrate, RecoversMountingWithin2DegAndLeverArmsWithin2cmWithoutSoftTissue
   }
 }
 
+// The Seel cost has local minima. On seed 4 (mounting 10 deg off, exact hinges, noiseless)
+// Gauss-Newton from the nominal axes stopped with the left ankle's two axes 5.7-5.9 deg away
+// (cost 7.6x the true axes'; foot q_SI 4.0 deg off, worst ankle rotation 3.05 deg with noise);
+// from several starts the true minimum is found: every segment within 0.5 deg (measured <= 0.1).
+TEST(Calibrate, HingeFitFromSeveralStartsEscapesTheLocalMinimumOfTheSeelCost) {
+  sim::WalkConfig c = walk(2.0, 10.0, 0.03, 0.0, 4);
+  c.noise = false;
+  sim::Walker w(c);
+  const auto in = make_input(w);
+  const auto r = core::calib::calibrate(in);
+  expect_all_but_hat_lever_arms(r);
+  const Errors e = errors(w, in, r);
+  EXPECT_LT(e.max_q_deg, 0.5);
+  EXPECT_LT(e.max_point_m, 0.01);
+}
+
 // Without soft tissue the hinge axes stay (the mounting is rigid), also where the standing
 // field is the HAT's, and the HAT's heading in a gait-lab field (bent by tens of degrees at the
 // feet, little at the thighs) comes from the segments whose standing field agrees with its own
@@ -108,6 +124,24 @@ TEST(Calibrate, InAGaitLabFieldTheHatHeadingComesFromTheThighsFieldWithin2Deg) {
       noted = noted || n.find("field unlike the HAT's") != std::string::npos;
     EXPECT_TRUE(noted);
   }
+}
+
+// Seed 11's gait-lab floor bends the right thigh's standing field 2.2 deg steeper than the
+// HAT's (the dip check drops it) while the left thigh's agrees: the body heading comes from that
+// one thigh. Before, fewer than two agreeing segments left the HAT the hips' dominant flexion
+// axis, which pelvic rotation biases: HAT 5.8 deg off, hip rotation 2.49 deg (now 1.0 / 1.41).
+TEST(Calibrate, InAGaitLabFieldOneThighWhoseFieldAgreesCarriesTheBodyHeading) {
+  sim::WalkConfig c = walk(2.0, 10.0, 0.03, 0.0, 11);
+  c.field = sim::FieldKind::kGaitLab;
+  sim::Walker w(c);
+  const auto in = make_input(w);
+  const auto r = core::calib::calibrate(in);
+  const auto* hat = report(r, "hat", "heading");
+  ASSERT_NE(hat, nullptr);
+  EXPECT_NE(hat->method.find("1 hinge-calibrated segment(s) (l_thigh)"), std::string::npos)
+      << hat->method;
+  const Errors e = errors(w, in, r);
+  EXPECT_LT(e.max_q_deg, 2.0);
 }
 
 // Soft tissue in a gait-lab field: the shanks' and feet's standing field is bent, so they must
@@ -140,11 +174,11 @@ TEST(Calibrate, WithSoftTissueInAGaitLabFieldEveryLegSegmentKeepsItsHingeHeading
 // the 10 cm guard from the nominal one, which refuses the rest by name). A skin rotation that
 // follows the knee angle tilts the functional (hinge) axes by up to 10 deg, so a segment whose
 // mounting the lever-arm fit finds not rigid takes its heading from the artefact-free standing
-// field instead (homogeneous here): q_SI within 4.5 deg (measured up to 4.2, a shank; issue
-// #11 asks 4), against 10.2 deg from the hinge axes.
+// field instead (homogeneous here): q_SI within 4 deg, issue #11's bar (measured up to 3.6, a
+// shank; 4.2 before the hinge fit's several starts), against 10.2 deg from the hinge axes.
 TEST(
     Calibrate,
-    WithSoftTissueArtefactsInclinationHoldsLeverArmsAreEffectiveAndHeadingsComeFromTheStandingFieldWithin4p5Deg) {
+    WithSoftTissueArtefactsInclinationHoldsLeverArmsAreEffectiveAndHeadingsComeFromTheStandingFieldWithin4Deg) {
   for (std::uint64_t seed : {1, 2, 3}) {
     sim::Walker w(walk(2.0, 10.0, 0.03, 1.0, seed));
     const auto in = make_input(w);
@@ -159,7 +193,7 @@ TEST(
       // sensor misalignment, scale and bias (0.3 deg, 0.5 %, 0.03 m/s^2) only
       EXPECT_LT(kDeg * std::acos(std::min(1.0, y_true.dot(y_est))), 1.2) << name;
       const double dq = kDeg * r.segments[s].q_si.angularDistance(truth);
-      EXPECT_LT(dq, 4.5) << name << " seed " << seed;
+      EXPECT_LT(dq, 4.0) << name << " seed " << seed;
       const auto* head = report(r, name, "heading");
       EXPECT_TRUE(head->estimated) << name;
       EXPECT_NE(head->method.find("standing heading"), std::string::npos) << head->method;

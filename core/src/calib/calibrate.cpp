@@ -105,6 +105,44 @@ HingeFit fit_hinge(const std::vector<Vec3>& wp, const std::vector<Vec3>& wd,
   return f;
 }
 
+/// The principal axis of a segment's angular rate over `use` (its dominant flexion axis), the
+/// sign nearest `ref`.
+Vec3 principal_rate_axis(const std::vector<Vec3>& w, const std::vector<std::size_t>& use,
+                         const Vec3& ref) {
+  Mat3 C = Mat3::Zero();
+  for (std::size_t i : use) C += w[i] * w[i].transpose();
+  const Eigen::SelfAdjointEigenSolver<Mat3> es(C);
+  const Vec3 a = es.eigenvectors().col(2);
+  return a.dot(ref) < 0.0 ? Vec3(-a) : a;
+}
+
+/// The Seel cost has local minima: from the nominal axes of a mounting 10 deg off, seed 4's
+/// left ankle (noiseless, an exact hinge) converged with both axes 5.7-5.9 deg away at 7.6x the
+/// cost of the true axes. Gauss-Newton therefore starts from the nominal axes, from the
+/// principal axes of the two segments' own rates, and from the nominal axes tilted by 20 deg
+/// towards eight directions around them, and the lowest residual is kept.
+HingeFit fit_hinge_multistart(const std::vector<Vec3>& wp, const std::vector<Vec3>& wd,
+                              const std::vector<std::size_t>& use, const Vec3& jp0,
+                              const Vec3& jd0) {
+  const Vec3 jp = jp0.normalized(), jd = jd0.normalized();
+  HingeFit best = fit_hinge(wp, wd, use, jp, jd);
+  const auto keep = [&](const HingeFit& f) {
+    if (f.ok && (!best.ok || f.residual < best.residual)) best = f;
+  };
+  keep(fit_hinge(wp, wd, use, principal_rate_axis(wp, use, jp), principal_rate_axis(wd, use, jd)));
+  Vec3 p1, p2, d1, d2;
+  tangent_basis(jp, p1, p2);
+  tangent_basis(jd, d1, d2);
+  const double tilt = 20.0 / kRad2Deg;
+  for (int k = 0; k < 8; ++k) {
+    const double a = k * std::numbers::pi / 4.0;
+    const Vec3 tp = std::cos(a) * p1 + std::sin(a) * p2, td = std::cos(a) * d1 + std::sin(a) * d2;
+    keep(fit_hinge(wp, wd, use, std::cos(tilt) * jp + std::sin(tilt) * tp,
+                   std::cos(tilt) * jd + std::sin(tilt) * td));
+  }
+  return best;
+}
+
 /// Two passes of a centred moving average of `box` samples over the valid samples (invalid
 /// ones are bridged by the neighbours; their output stays as it was).
 std::vector<Vec3> smooth(const std::vector<Vec3>& x, const std::vector<char>& valid, int box) {
@@ -355,8 +393,8 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
     }
     const Vec3 zp = in.nominal[p].q_si.toRotationMatrix().transpose() * Vec3::UnitZ();
     const Vec3 zd = in.nominal[d].q_si.toRotationMatrix().transpose() * Vec3::UnitZ();
-    HingeFit f =
-        fit_hinge(wf[p], wf[d], motion, zp - zp.dot(up[p]) * up[p], zd - zd.dot(up[d]) * up[d]);
+    HingeFit f = fit_hinge_multistart(wf[p], wf[d], motion, zp - zp.dot(up[p]) * up[p],
+                                      zd - zd.dot(up[d]) * up[d]);
     fits[j] = f;
     if (!f.ok) continue;
     const double ratio = f.residual / f.flexion;
@@ -643,10 +681,11 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
   bool have_phi = false;
   double phi_body = 0.0, phi_mad = kMissing;
   std::size_t phi_n = 0;
+  std::string phi_from;  // the segments the body heading came from
   if (have_still && walking) {
     // A field that bends only horizontally changes neither norm nor dip (to first order), so
     // the segments nearest the reference are preferred: the hinge-calibrated neighbours of the
-    // segments without a hinge (the thighs next to the HAT), if at least two qualify and their
+    // segments without a hinge (the thighs next to the HAT), those that qualify, if their
     // mountings are rigid (else their hinge headings carry the soft tissue's bias, which the
     // median over more segments reduces).
     std::vector<char> near(ns, 0);
@@ -658,19 +697,26 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
     }
     const auto collect = [&](bool near_only) {
       std::vector<double> v;
+      phi_from.clear();
       for (std::size_t s = 0; s < ns; ++s) {
         if (!by_hinge[s] || !field_ok[s] || (near_only && (!near[s] || nonrigid[s]))) continue;
         const Vec3 m = R[s] * mag[s];  // segment frame; Y is vertical while standing
         if (std::hypot(m.x(), m.z()) < 0.2 * m.norm()) continue;
         v.push_back(std::atan2(m.z(), m.x()));
+        phi_from += (phi_from.empty() ? "" : ", ") + in.topology.segments[s].name;
       }
       return v;
     };
+    // A neighbour whose field is not the HAT's drops out, and the others keep the body heading
+    // (one suffices): the farther segments stand nearer the floor, and the fallback below them
+    // (the hips' dominant flexion axis, biased by pelvic rotation) erred 5.8 deg on clean walks
+    // where one thigh's field failed the dip check (seed 11) and 13 deg with soft tissue.
     std::vector<double> phi = collect(opt.body_heading_from_neighbours);
-    std::size_t n_near = 0;
-    for (std::size_t s = 0; s < ns; ++s) n_near += near[s] && by_hinge[s];
-    if (phi.size() < 2 || phi.size() < n_near) phi = collect(false);
-    if (phi.size() >= 2) {
+    bool near_nonrigid = false;
+    for (std::size_t s = 0; s < ns; ++s)
+      near_nonrigid = near_nonrigid || (near[s] && by_hinge[s] && nonrigid[s]);
+    if (phi.empty() || near_nonrigid || !opt.body_heading_from_neighbours) phi = collect(false);
+    if (!phi.empty()) {
       // Circular median: unwrap around the first value.
       for (double& p : phi)
         p = phi.front() + std::remainder(p - phi.front(), 2.0 * std::numbers::pi);
@@ -711,7 +757,8 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
       res.segments[s].q_si = Quat(Rm).normalized();
       head.estimated = true;
       head.method = "standing heading of " + std::to_string(phi_n) +
-                    " hinge-calibrated segments relative to the horizontal magnetic field "
+                    " hinge-calibrated segment(s) (" + phi_from +
+                    ") relative to the horizontal magnetic field "
                     "(median over those whose standing field agrees with this segment's in norm "
                     "and dip; segments parallel in the upright stance)";
       const Vec3 hz = mag[s] - mag[s].dot(up[s]) * up[s];
@@ -754,7 +801,9 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
       std::ostringstream m;
       m.precision(3);
       m << "standing heading relative to the horizontal magnetic field (body heading: median of "
-        << phi_n << " hinge-calibrated segments whose standing field agrees with the HAT's); ";
+        << phi_n
+        << " hinge-calibrated segment(s) whose standing field agrees with the HAT's: " << phi_from
+        << "); ";
       if (nonrigid[s])
         m << "the mounting is not rigid (joint accelerations mismatch as for " << incons
           << " m of IMU motion, above " << opt.rigid_lever_inconsistency
