@@ -118,18 +118,24 @@ Vec3 principal_rate_axis(const std::vector<Vec3>& w, const std::vector<std::size
 
 /// The Seel cost has local minima: from the nominal axes of a mounting 10 deg off, seed 4's
 /// left ankle (noiseless, an exact hinge) converged with both axes 5.7-5.9 deg away at 7.6x the
-/// cost of the true axes. Gauss-Newton therefore starts from the nominal axes, from the
-/// principal axes of the two segments' own rates, and from the nominal axes tilted by 20 deg
-/// towards eight directions around them, and the lowest residual is kept.
+/// cost of the true axes. Gauss-Newton therefore also starts from the principal axes of the two
+/// segments' own rates and from the nominal axes tilted by 20 deg towards eight directions
+/// around them; these starts run on every 4th sample (the basin, not the digits), and the one
+/// with the lowest residual is refined on all samples if it beats the nominal start's fit.
 HingeFit fit_hinge_multistart(const std::vector<Vec3>& wp, const std::vector<Vec3>& wd,
                               const std::vector<std::size_t>& use, const Vec3& jp0,
                               const Vec3& jd0) {
   const Vec3 jp = jp0.normalized(), jd = jd0.normalized();
-  HingeFit best = fit_hinge(wp, wd, use, jp, jd);
+  std::vector<std::size_t> sparse;
+  sparse.reserve(use.size() / 4 + 1);
+  for (std::size_t k = 0; k < use.size(); k += 4) sparse.push_back(use[k]);
+  HingeFit coarse = fit_hinge(wp, wd, sparse, jp, jd);
+  const double nominal_residual = coarse.residual;
   const auto keep = [&](const HingeFit& f) {
-    if (f.ok && (!best.ok || f.residual < best.residual)) best = f;
+    if (f.ok && (!coarse.ok || f.residual < coarse.residual)) coarse = f;
   };
-  keep(fit_hinge(wp, wd, use, principal_rate_axis(wp, use, jp), principal_rate_axis(wd, use, jd)));
+  keep(fit_hinge(wp, wd, sparse, principal_rate_axis(wp, use, jp),
+                 principal_rate_axis(wd, use, jd)));
   Vec3 p1, p2, d1, d2;
   tangent_basis(jp, p1, p2);
   tangent_basis(jd, d1, d2);
@@ -137,8 +143,13 @@ HingeFit fit_hinge_multistart(const std::vector<Vec3>& wp, const std::vector<Vec
   for (int k = 0; k < 8; ++k) {
     const double a = k * std::numbers::pi / 4.0;
     const Vec3 tp = std::cos(a) * p1 + std::sin(a) * p2, td = std::cos(a) * d1 + std::sin(a) * d2;
-    keep(fit_hinge(wp, wd, use, std::cos(tilt) * jp + std::sin(tilt) * tp,
+    keep(fit_hinge(wp, wd, sparse, std::cos(tilt) * jp + std::sin(tilt) * tp,
                    std::cos(tilt) * jd + std::sin(tilt) * td));
+  }
+  HingeFit best = fit_hinge(wp, wd, use, jp, jd);
+  if (coarse.ok && coarse.residual < nominal_residual) {
+    const HingeFit refined = fit_hinge(wp, wd, use, coarse.jp, coarse.jd);
+    if (refined.ok && (!best.ok || refined.residual < best.residual)) best = refined;
   }
   return best;
 }
