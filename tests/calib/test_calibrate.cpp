@@ -55,16 +55,14 @@ const core::calib::QuantityReport* report(const core::calib::CalibrationResult& 
   return nullptr;
 }
 
-/// Every quantity estimated except the HAT's lever arms, which gait does not excite (the
-/// pelvis rotates too little): refused by name.
-void expect_all_but_hat_lever_arms(const core::calib::CalibrationResult& r) {
+/// Every quantity estimated; the HAT's lever arms, which the norms of the joint fit excite too
+/// little in gait (the pelvis rotates little), from the hips' centre-acceleration vectors.
+void expect_all_estimated(const core::calib::CalibrationResult& r) {
   for (const auto& q : r.reports) {
-    if (q.segment == "hat" && q.quantity == "lever_arms") {
-      EXPECT_FALSE(q.estimated);
-      EXPECT_NE(q.method.find("rotates too little"), std::string::npos) << q.method;
-      continue;
-    }
     EXPECT_TRUE(q.estimated) << q.segment << " " << q.quantity << ": " << q.method;
+    if (q.segment == "hat" && q.quantity == "lever_arms") {
+      EXPECT_EQ(q.method.find("centre-acceleration vectors of r_hip + l_hip"), 0u) << q.method;
+    }
   }
 }
 
@@ -73,7 +71,7 @@ TEST(Calibrate, RecoversMountingWithin2DegAndLeverArmsWithin2cmWithoutSoftTissue
     sim::Walker w(walk(2.0, 10.0, 0.03, 0.0, seed));  // the nominal is 10 deg and 3 cm off
     const auto in = make_input(w);
     const auto r = core::calib::calibrate(in);
-    expect_all_but_hat_lever_arms(r);
+    expect_all_estimated(r);
     for (const auto& q : r.reports)  // a rigid mounting: geometric lever arms, not effective ones
       EXPECT_EQ(q.method.find("EFFECTIVE"), std::string::npos) << q.segment << ": " << q.method;
     const Errors e = errors(w, in, r);
@@ -92,31 +90,33 @@ TEST(Calibrate, HingeFitFromSeveralStartsEscapesTheLocalMinimumOfTheSeelCost) {
   sim::Walker w(c);
   const auto in = make_input(w);
   const auto r = core::calib::calibrate(in);
-  expect_all_but_hat_lever_arms(r);
+  expect_all_estimated(r);
   const Errors e = errors(w, in, r);
   EXPECT_LT(e.max_q_deg, 0.5);
   EXPECT_LT(e.max_point_m, 0.01);
 }
 
-// Without soft tissue the hinge axes stay (the mounting is rigid), also where the standing
-// field is the HAT's, and the HAT's heading in a gait-lab field (bent by tens of degrees at the
-// feet, little at the thighs) comes from the segments whose standing field agrees with its own
-// in norm and dip (the thighs), not from the hips' dominant flexion axis (which pelvic rotation
-// biases: 2.5-4.6 deg on seeds 1-3 before): measured 0.2-1.2 deg.
-TEST(Calibrate, InAGaitLabFieldTheHatHeadingComesFromTheThighsFieldWithin2Deg) {
+// Without soft tissue the hinge axes stay (the mounting is rigid), also in a gait-lab field
+// (bent by tens of degrees at the feet, little at the thighs), and the HAT takes its heading and
+// its place from the hips: each hip centre's acceleration seen from the HAT and from the
+// thigh, rotated into each IMU's own Earth frame, agrees up to their relative heading. Before
+// that, from the thighs' standing field (0.2-1.2 deg here; up to 2.3 on seeds 4-11), or, where
+// none agreed with the HAT's, from the hips' dominant flexion axis (2.6-28.6 deg). Measured
+// here: HAT 0.4-0.6 deg, its lever arms 5-7 mm (refused before).
+TEST(Calibrate, InAGaitLabFieldTheHatHeadingAndPlaceComeFromTheHipsCentreAcceleration) {
   for (std::uint64_t seed : {1, 2}) {
     sim::WalkConfig c = walk(2.0, 10.0, 0.03, 0.0, seed);
     c.field = sim::FieldKind::kGaitLab;
     sim::Walker w(c);
     const auto in = make_input(w);
     const auto r = core::calib::calibrate(in);
-    expect_all_but_hat_lever_arms(r);
+    expect_all_estimated(r);
     const Errors e = errors(w, in, r);
     EXPECT_LT(e.max_q_deg, 2.0) << "seed " << seed;
+    EXPECT_LT(e.max_point_m, 0.02) << "seed " << seed;
     const auto* hat = report(r, "hat", "heading");
     ASSERT_NE(hat, nullptr);
-    EXPECT_NE(hat->method.find("agrees with this segment's in norm and dip"), std::string::npos)
-        << hat->method;
+    EXPECT_EQ(hat->method.find("centre acceleration of r_hip + l_hip"), 0u) << hat->method;
     for (const char* seg : {"r_foot", "l_foot", "r_shank", "l_thigh"})
       EXPECT_NE(report(r, seg, "heading")->method.find("hinge axis"), std::string::npos) << seg;
     bool noted = false;
@@ -126,19 +126,40 @@ TEST(Calibrate, InAGaitLabFieldTheHatHeadingComesFromTheThighsFieldWithin2Deg) {
   }
 }
 
-// Seed 11's gait-lab floor bends the right thigh's standing field 2.2 deg steeper than the
-// HAT's (the dip check drops it) while the left thigh's agrees: the body heading comes from that
-// one thigh. Before, fewer than two agreeing segments left the HAT the hips' dominant flexion
-// axis, which pelvic rotation biases: HAT 5.8 deg off, hip rotation 2.49 deg (now 1.0 / 1.41).
+// Without magnetometers the HAT had only the hips' dominant flexion axis, which pelvic rotation
+// biases (seed 4: 11.9 deg); the hips' centre accelerations need no field: measured 0.49 deg,
+// its lever arms placed too.
+TEST(Calibrate, WithoutMagnetometersTheHatHeadingComesFromTheHipsWithin1p5Deg) {
+  sim::Walker w(walk(2.0, 10.0, 0.03, 0.0, 4));
+  auto in = make_input(w);
+  for (auto& m : in.mag) m.clear();
+  const auto r = core::calib::calibrate(in);
+  expect_all_estimated(r);
+  const auto* hat = report(r, "hat", "heading");
+  ASSERT_NE(hat, nullptr);
+  EXPECT_EQ(hat->method.find("centre acceleration of r_hip + l_hip"), 0u) << hat->method;
+  EXPECT_NE(hat->method.find("dominant flexion axis"), std::string::npos) << hat->method;
+  const Errors e = errors(w, in, r);
+  EXPECT_LT(e.max_q_deg, 1.5);
+  EXPECT_LT(e.max_point_m, 0.02);
+}
+
+// The standing-field path (the hips' transfer off): seed 11's gait-lab floor bends the right
+// thigh's standing field 2.2 deg steeper than the HAT's (the dip check drops it) while the left
+// thigh's agrees: the body heading comes from that one thigh. Before, fewer than two agreeing
+// segments left the HAT the hips' dominant flexion axis: HAT 5.8 deg off (now 1.0). The body
+// heading also serves soft-tissue legs (below).
 TEST(Calibrate, InAGaitLabFieldOneThighWhoseFieldAgreesCarriesTheBodyHeading) {
   sim::WalkConfig c = walk(2.0, 10.0, 0.03, 0.0, 11);
   c.field = sim::FieldKind::kGaitLab;
   sim::Walker w(c);
   const auto in = make_input(w);
-  const auto r = core::calib::calibrate(in);
+  core::calib::CalibrationOptions opt;
+  opt.hip_heading_window_s = 0.0;
+  const auto r = core::calib::calibrate(in, opt);
   const auto* hat = report(r, "hat", "heading");
   ASSERT_NE(hat, nullptr);
-  EXPECT_NE(hat->method.find("1 hinge-calibrated segment(s) (l_thigh)"), std::string::npos)
+  EXPECT_EQ(hat->method.find("standing heading of 1 hinge-calibrated segment(s) (l_thigh)"), 0u)
       << hat->method;
   const Errors e = errors(w, in, r);
   EXPECT_LT(e.max_q_deg, 2.0);
@@ -294,7 +315,7 @@ TEST(Calibrate, NanGapsAreSkippedSaidAndDoNotSpoilTheEstimate) {
     return true;
   });
   const auto r = core::calib::calibrate(in);
-  expect_all_but_hat_lever_arms(r);
+  expect_all_estimated(r);
   ASSERT_FALSE(r.notes.empty());
   EXPECT_NE(r.notes.front().find("missing IMU value"), std::string::npos);
   const Errors e = errors(w, in, r);

@@ -74,7 +74,11 @@ int cmd_calibrate(int argc, char** argv) {
       "see --field-norm-tol (default 2)")(
       "body-heading-from-all", po::bool_switch(&body_from_all),
       "body heading from every segment whose standing field agrees with the HAT's (default: "
-      "from the HAT's neighbours, the thighs, where both agree)")(
+      "from the HAT's neighbours, the thighs, that agree)")(
+      "hip-heading-window-s", po::value(&opt.hip_heading_window_s)->value_name("S"),
+      "the HAT's heading and IMU place from its hips' centre accelerations seen from both IMUs "
+      "over the first S s of walking (default 20; 0: from the standing field, else the hips' "
+      "flexion axis, and the HAT's lever arms refused)")(
       "min-still-s", po::value(&opt.min_still_s)->value_name("S"),
       "shortest still start used (default 0.5)")("min-walk-s",
                                                  po::value(&opt.min_motion_s)->value_name("S"),
@@ -102,6 +106,10 @@ int cmd_calibrate(int argc, char** argv) {
   }
   if (!(opt.field_norm_tol >= 0.0) || !(opt.field_dip_tol_deg >= 0.0)) {
     std::cerr << "kinfuse calibrate: --field-norm-tol and --field-dip-tol-deg must be >= 0\n";
+    return 2;
+  }
+  if (!(opt.hip_heading_window_s >= 0.0)) {
+    std::cerr << "kinfuse calibrate: --hip-heading-window-s must be >= 0\n";
     return 2;
   }
   if (!(opt.min_still_s > 0.0) || !(opt.min_motion_s > 0.0)) {

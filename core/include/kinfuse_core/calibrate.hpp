@@ -119,10 +119,15 @@ struct CalibrationOptions {
   StanceHeading stance_heading = StanceHeading::kNonRigid;
   bool body_heading_from_neighbours = true;  ///< the body heading in the standing field from the
                                              ///< HAT's hinge-calibrated neighbours (the thighs)
-                                             ///< where two qualify, else from every segment
-                                             ///< whose field agrees
+                                             ///< that qualify, else from every segment whose
+                                             ///< field agrees
   double max_mag_spread_deg = 8.0;           ///< spread (median absolute deviation) of the standing
                                              ///< magnetic headings above which they are not used
+  double hip_heading_window_s = 20.0;        ///< s of walking after the still period over which a
+                                       ///< segment without a hinge (the HAT) takes its heading
+                                       ///< from its ball joints' centre acceleration seen from
+                                       ///< both sides (0: off; the standing field, else the
+                                       ///< hips' dominant flexion axis)
 };
 
 /// One estimated (or refused) quantity of one segment.

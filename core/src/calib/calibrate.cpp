@@ -217,6 +217,82 @@ Mat3 rotation_from_axes(const Vec3& y_in_imu, const Vec3& z_in_imu) {
   return R;
 }
 
+/// An IMU's orientation (IMU -> its own tilt-only Earth frame) over samples [begin, end):
+/// E0 at begin, then the bias-corrected angular rate integrated sample by sample.
+std::vector<Mat3> integrate_attitude(const std::vector<Vec3>& w, const std::vector<double>& t,
+                                     std::size_t begin, std::size_t end, const Mat3& E0) {
+  std::vector<Mat3> R;
+  R.reserve(end - begin);
+  Mat3 r = E0;
+  for (std::size_t i = begin; i < end; ++i) {
+    R.push_back(r);
+    const double dt = i + 1 < t.size() ? t[i + 1] - t[i] : 0.0;
+    const Vec3 v = w[i] * (dt > 0.0 && dt < 0.5 ? dt : 0.0);
+    const double th = v.norm();
+    if (th > 0.0) r = r * Eigen::AngleAxisd(th, v / th).toRotationMatrix();
+  }
+  return R;
+}
+
+/// The relative heading of two IMUs that share a joint centre, at the end of the still period.
+/// The centre's specific force f = a + G o (eq 1) seen from each IMU, rotated into that IMU's
+/// own tilt-only Earth frame (integrate_attitude), agrees with the other's up to a rotation psi
+/// about the vertical: F_a = Ry(psi) F_b. Crabolu et al. (2017) use this vector form for joint
+/// centres; here it also gives the heading. Over a window of walking after the still period the
+/// integration drifts too little to matter (gyroscope biases removed).
+struct HeadingTransfer {
+  bool ok = false;
+  double psi = 0.0;              ///< rad, F_a = Ry(psi) F_b
+  double residual = kMissing;    ///< rms horizontal mismatch after the fit, m/s^2
+  double excitation = kMissing;  ///< rms horizontal specific force of the centre, m/s^2
+  double coherence = kMissing;   ///< |sum F_a . Ry F_b| / sum |F_a||F_b| over horizontals, 0..1
+};
+
+/// Ry(psi) v: rotation about the vertical (Y) of an Earth-frame vector.
+Vec3 rotate_about_y(double psi, const Vec3& v) {
+  const double c = std::cos(psi), s = std::sin(psi);
+  return Vec3(c * v.x() + s * v.z(), v.y(), -s * v.x() + c * v.z());
+}
+
+/// psi from the Earth-frame forces of the two sides over the used samples (2-D Procrustes).
+HeadingTransfer fit_heading_transfer(const std::vector<Vec3>& Fa, const std::vector<Vec3>& Fb,
+                                     const std::vector<char>& use) {
+  HeadingTransfer h;
+  double sc = 0.0, ss = 0.0, na = 0.0, nb = 0.0, nab = 0.0;
+  std::size_t n = 0;
+  for (std::size_t k = 0; k < Fa.size(); ++k) {
+    if (!use[k]) continue;
+    const Eigen::Vector2d ha(Fa[k].x(), Fa[k].z()), hb(Fb[k].x(), Fb[k].z());
+    sc += ha.dot(hb);
+    ss += ha.x() * hb.y() - ha.y() * hb.x();
+    na += ha.squaredNorm();
+    nb += hb.squaredNorm();
+    nab += ha.norm() * hb.norm();
+    ++n;
+  }
+  if (n < 100 || !(nab > 0.0)) return h;
+  h.psi = std::atan2(ss, sc);
+  double se = 0.0;
+  for (std::size_t k = 0; k < Fa.size(); ++k)
+    if (use[k]) {
+      const Vec3 r = Fa[k] - rotate_about_y(h.psi, Fb[k]);
+      se += r.x() * r.x() + r.z() * r.z();
+    }
+  h.ok = true;
+  h.residual = std::sqrt(se / n);
+  h.excitation = std::sqrt(0.5 * (na + nb) / n);
+  h.coherence = std::hypot(sc, ss) / nab;
+  return h;
+}
+
+/// The Earth-frame specific force of the point o (IMU frame) over the window: Rw (a + G o).
+std::vector<Vec3> point_force_earth(const std::vector<Mat3>& Rw, const std::vector<Vec3>& acc,
+                                    const std::vector<Mat3>& G, const Vec3& o, std::size_t begin) {
+  std::vector<Vec3> F(Rw.size());
+  for (std::size_t k = 0; k < Rw.size(); ++k) F[k] = Rw[k] * (acc[begin + k] + G[begin + k] * o);
+  return F;
+}
+
 double angle_deg(const Quat& a, const Quat& b) {
   return kRad2Deg * a.angularDistance(b);
 }
@@ -618,6 +694,10 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
     }
   }
   const double sigma_e = 0.5, sigma_p = 0.05;  // m/s^2 residual scale, m prior scale
+  // The prior of each displacement: weight and centre (5 cm towards the nominal place; a place
+  // found otherwise, the HAT's from the centre-acceleration vectors below, is held to 5 mm).
+  Eigen::VectorXd prior_w = Eigen::VectorXd::Constant(P, sigma_e * sigma_e / (sigma_p * sigma_p));
+  Eigen::VectorXd prior_c = Eigen::VectorXd::Zero(P);
   const auto fit_levers = [&]() {
     double huber = 1e9;
     delta.setZero();
@@ -664,9 +744,8 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
         for (std::size_t s = 0; s < ns; ++s)
           seg_res[s] = cnt[s] ? std::sqrt(ss[s] / cnt[s]) : kMissing;
         Hdata = H;
-        const double prior = sigma_e * sigma_e / (sigma_p * sigma_p);
-        const Eigen::MatrixXd A = H + prior * Eigen::MatrixXd::Identity(P, P);
-        const Eigen::VectorXd b = g + prior * delta;
+        const Eigen::MatrixXd A = H + Eigen::MatrixXd(prior_w.asDiagonal());
+        const Eigen::VectorXd b = g + prior_w.cwiseProduct(delta - prior_c);
         const Eigen::VectorXd step = -A.ldlt().solve(b);
         delta += step;
         if (step.norm() < 1e-6) break;
@@ -832,7 +911,151 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
       changed = true;
     }
   }
-  // The lever arms again with the final headings (o = R^T (n - d) turns with them).
+  // A segment without a hinge (the HAT) takes its heading from its ball joints (the hips)
+  // where the other side's heading is a rigid mounting's hinge heading: the joint centre's
+  // acceleration seen from both IMUs fixes their relative heading at the still period
+  // (fit_heading_transfer), where segments are parallel. Measured on 2-minute walks, seeds
+  // 4-11: HAT q_SI within 1.1 deg (the standing field: 2.3; the hips' flexion axis, the fallback
+  // without a usable field: 2.6-28.6). A thigh whose mounting is not rigid (soft tissue) is
+  // used only where the HAT has no field heading (its artefact biases the transfer by up to
+  // 11 deg against the field's 4). The same vectors place the HAT's IMU, which the norms of
+  // the lever-arm fit above cannot (the pelvis rotates too little): F_a is linear in its
+  // displacement, least squares with the same 5 cm prior, alternated with psi.
+  std::vector<char> vec_placed(ns, 0);
+  std::vector<Vec3> vec_delta(ns, Vec3::Zero());
+  std::vector<double> vec_res(ns, kMissing), vec_exc(ns, kMissing), vec_cond(ns, kMissing);
+  std::vector<std::string> vec_from(ns), vec_samples(ns);
+  if (opt.hip_heading_window_s > 0.0 && long_enough && walking && !lever_use.empty()) {
+    const std::size_t begin = res.motion_begin;
+    std::size_t end = begin;
+    while (end < N && in.t[end] - in.t[begin] < opt.hip_heading_window_s) ++end;
+    std::vector<char> use(end - begin, 0);
+    for (std::size_t i : lever_use)
+      if (i >= begin && i < end) use[i - begin] = 1;
+    // The fitted displacement where the data place the IMU (the report below refuses the
+    // others), else the nominal place.
+    const auto placed = [&](std::size_t s) -> Vec3 {
+      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(Hdata.block<3, 3>(3 * s, 3 * s));
+      const double lmin = std::max(0.0, es.eigenvalues().minCoeff());
+      const bool excited = std::sqrt(lmin / lever_use.size()) >= opt.min_lever_excitation;
+      return excited ? Vec3(delta.segment<3>(3 * s)) : Vec3::Zero();
+    };
+    const auto attitude = [&](std::size_t s) {
+      return integrate_attitude(w[s], in.t, begin, end,
+                                rotation_from_axes(up[s], R[s].transpose() * Vec3::UnitZ()));
+    };
+    for (std::size_t s = 0; s < ns; ++s) {
+      if (has_hinge[s]) continue;
+      QuantityReport& head = res.reports[head_report[s]];
+      const bool from_field = head.method.find("magnetic field") != std::string::npos;
+      struct Side {
+        std::size_t k, other;
+        std::vector<Vec3> Fb;
+        Vec3 x_other;  // the other segment's X at the still period, its Earth frame
+      };
+      std::vector<Side> sides;
+      bool all_rigid = true;
+      for (std::size_t k = 0; k < nj; ++k) {
+        const int other = jp_idx[k] == static_cast<int>(s)   ? jd_idx[k]
+                          : jd_idx[k] == static_cast<int>(s) ? jp_idx[k]
+                                                             : -1;
+        if (other < 0 || !by_hinge[other] || (nonrigid[other] && from_field)) continue;
+        const std::size_t o = static_cast<std::size_t>(other);
+        all_rigid = all_rigid && !nonrigid[o];
+        const Vec3& po = jp_idx[k] == static_cast<int>(s) ? *nd_pt[k] : *np_pt[k];
+        const std::vector<Mat3> Rw = attitude(o);
+        sides.push_back(
+            {k, o,
+             point_force_earth(Rw, acc[o], gam[o], R[o].transpose() * (po - placed(o)), begin),
+             Rw.front() * (R[o].transpose() * Vec3::UnitX())});
+      }
+      if (sides.empty()) continue;
+      Vec3 d = Vec3::Zero();
+      double wsum = 0.0, rsum = 0.0, esum = 0.0, csum = 1.0;
+      Eigen::Matrix3d AtA = Eigen::Matrix3d::Zero();
+      double se = 0.0;
+      std::size_t n_vec = 0;
+      for (int pass = 0; pass < 6; ++pass) {  // psi, then the IMU place, which o turns with
+        const std::vector<Mat3> Rw = attitude(s);
+        Vec3 xsum = Vec3::Zero();
+        Eigen::Vector3d Atb = Eigen::Vector3d::Zero();
+        AtA.setZero();
+        wsum = rsum = esum = se = 0.0;
+        csum = 1.0;
+        n_vec = 0;
+        for (const Side& side : sides) {
+          const Vec3& ps = jp_idx[side.k] == static_cast<int>(s) ? *np_pt[side.k] : *nd_pt[side.k];
+          const std::vector<Vec3> Fa =
+              point_force_earth(Rw, acc[s], gam[s], R[s].transpose() * (ps - d), begin);
+          const HeadingTransfer h = fit_heading_transfer(Fa, side.Fb, use);
+          if (!h.ok || !(h.residual > 0.0)) continue;
+          const double wgt = 1.0 / (h.residual * h.residual);
+          xsum += wgt * (Rw.front().transpose() * rotate_about_y(h.psi, side.x_other));
+          wsum += wgt;
+          rsum += wgt * h.residual;
+          esum += wgt * h.excitation;
+          csum = std::min(csum, h.coherence);
+          for (std::size_t k = 0; k < Fa.size(); ++k) {
+            if (!use[k]) continue;
+            const Mat3 M = -Rw[k] * gam[s][begin + k] * R[s].transpose();  // dFa / dd
+            const Vec3 r = rotate_about_y(h.psi, side.Fb[k]) - Fa[k];
+            AtA += M.transpose() * M;
+            Atb += M.transpose() * r;
+            se += r.squaredNorm();
+            ++n_vec;
+          }
+        }
+        if (wsum <= 0.0) break;
+        const Vec3 x = (xsum - xsum.dot(up[s]) * up[s]).normalized();
+        R[s] = rotation_from_axes(up[s], x.cross(up[s]));
+        const double prior = n_vec > 0 ? sigma_e * sigma_e / (sigma_p * sigma_p) : 0.0;
+        d += (AtA + prior * Eigen::Matrix3d::Identity()).ldlt().solve(Atb - prior * d);
+      }
+      if (wsum <= 0.0) continue;
+      std::string from;
+      for (const Side& side : sides) from += (from.empty() ? "" : " + ") + joints[side.k].name;
+      const Mat3 Rn = in.nominal[s].q_si.toRotationMatrix();
+      const Quat q_tilt_only(rotation_from_axes(up[s], Rn.transpose() * Vec3::UnitZ()));
+      std::ostringstream m;
+      m.precision(3);
+      m << "centre acceleration of " << from << " seen from both IMUs over the first "
+        << opt.hip_heading_window_s
+        << " s of walking (vector form of Crabolu et al. 2017), from the neighbour's heading; "
+           "segments parallel in the upright stance";
+      if (!all_rigid) m << "; the neighbour's mounting is not rigid (soft tissue?)";
+      if (!head.method.empty()) m << " (instead of: " << head.method << ")";
+      head.estimated = true;
+      head.method = m.str();
+      head.residual = rsum / wsum;
+      head.excitation = esum / wsum;
+      head.condition = csum;
+      head.change = angle_deg(q_tilt_only, Quat(R[s]));
+      head.samples = range_text(begin, end);
+      res.segments[s].q_si = Quat(R[s]).normalized();
+      changed = true;
+      if (n_vec > 0 && all_rigid) {
+        const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(AtA);
+        const double lmin = std::max(0.0, es.eigenvalues().minCoeff());
+        const double lmax = es.eigenvalues().maxCoeff();
+        vec_placed[s] = 1;
+        vec_delta[s] = d;
+        vec_exc[s] = std::sqrt(lmin / n_vec);
+        vec_res[s] = std::sqrt(se / n_vec);
+        vec_cond[s] = lmax > 0.0 ? std::sqrt(lmin / lmax) : 0.0;
+        vec_from[s] = from;
+        vec_samples[s] = range_text(begin, end);
+      }
+    }
+  }
+  // The lever arms again with the final headings (o = R^T (n - d) turns with them), the
+  // places found from the vectors held.
+  for (std::size_t s = 0; s < ns; ++s)
+    if (vec_placed[s] && vec_exc[s] >= opt.min_lever_excitation &&
+        vec_delta[s].norm() <= opt.max_lever_shift) {
+      prior_w.segment<3>(3 * s).setConstant(sigma_e * sigma_e / (0.005 * 0.005));
+      prior_c.segment<3>(3 * s) = vec_delta[s];
+      changed = true;
+    }
   if (changed) fit_levers();
   for (std::size_t s = 0; s < ns; ++s) {
     const std::string& name = in.topology.segments[s].name;
@@ -861,6 +1084,35 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
       lev.method = "refused: too short (" + std::to_string(motion_s) +
                    " s of motion after the still period); nominal lever arms kept";
       lev.samples = "none";
+    } else if (vec_placed[s] && excitation < opt.min_lever_excitation) {
+      // Placed from the centre-acceleration vectors of the heading transfer above.
+      std::ostringstream m;
+      m.precision(3);
+      lev.excitation = vec_exc[s];
+      lev.residual = vec_res[s];
+      lev.condition = vec_cond[s];
+      lev.samples = vec_samples[s];
+      if (vec_exc[s] < opt.min_lever_excitation) {
+        m << "refused: too little motion to place the IMU, also from the centre-acceleration "
+             "vectors of "
+          << vec_from[s] << " (weakest direction excited " << vec_exc[s] << " 1/s^2, "
+          << opt.min_lever_excitation << " needed); nominal lever arms kept";
+      } else if (vec_delta[s].norm() > opt.max_lever_shift) {
+        m << "refused: the centre-acceleration vectors put the IMU " << vec_delta[s].norm()
+          << " m from its nominal place (more than " << opt.max_lever_shift << " m); nominal kept";
+      } else {
+        lev.estimated = true;
+        m << "centre-acceleration vectors of " << vec_from[s]
+          << " seen from both IMUs over the first " << opt.hip_heading_window_s
+          << " s of walking agree (vector form, Crabolu et al. 2017; the norms of the joint fit "
+             "excite this IMU too little: "
+          << excitation << " 1/s^2), IMU displacement from its nominal place";
+        lev.change = vec_delta[s].norm();
+        NominalSegment& out = res.segments[s];
+        for (auto& [pname, v] : out.points) v -= vec_delta[s];
+        if (std::isfinite(out.imu_height)) out.imu_height += vec_delta[s].y();
+      }
+      lev.method = m.str();
     } else if (excitation < opt.min_lever_excitation) {
       std::ostringstream m;
       m.precision(3);
