@@ -102,7 +102,7 @@ TEST(Calibrate, HingeFitFromSeveralStartsEscapesTheLocalMinimumOfTheSeelCost) {
 // thigh, rotated into each IMU's own Earth frame, agrees up to their relative heading. Before
 // that, from the thighs' standing field (0.2-1.2 deg here; up to 2.3 on seeds 4-11), or, where
 // none agreed with the HAT's, from the hips' dominant flexion axis (2.6-28.6 deg). Measured
-// here: HAT 0.4-0.6 deg, its lever arms 5-7 mm (refused before).
+// here: HAT 0.16-0.38 deg, its lever arms 5.0-6.6 mm (refused before).
 TEST(Calibrate, InAGaitLabFieldTheHatHeadingAndPlaceComeFromTheHipsCentreAcceleration) {
   for (std::uint64_t seed : {1, 2}) {
     sim::WalkConfig c = walk(2.0, 10.0, 0.03, 0.0, seed);
@@ -127,7 +127,7 @@ TEST(Calibrate, InAGaitLabFieldTheHatHeadingAndPlaceComeFromTheHipsCentreAcceler
 }
 
 // Without magnetometers the HAT had only the hips' dominant flexion axis, which pelvic rotation
-// biases (seed 4: 11.9 deg); the hips' centre accelerations need no field: measured 0.49 deg,
+// biases (seed 4: 11.9 deg); the hips' centre accelerations need no field: measured 0.38 deg,
 // its lever arms placed too.
 TEST(Calibrate, WithoutMagnetometersTheHatHeadingComesFromTheHipsWithin1p5Deg) {
   sim::Walker w(walk(2.0, 10.0, 0.03, 0.0, 4));
