@@ -1004,6 +1004,7 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
       Eigen::Matrix3d AtA = Eigen::Matrix3d::Zero();
       double se = 0.0;
       std::size_t n_vec = 0;
+      std::vector<char> used(sides.size(), 0);
       for (int pass = 0; pass < 6; ++pass) {  // psi, then the IMU place, which o turns with
         const std::vector<Mat3> Rw = attitude(s);
         Vec3 xsum = Vec3::Zero();
@@ -1012,12 +1013,15 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
         wsum = rsum = esum = se = 0.0;
         csum = 1.0;
         n_vec = 0;
-        for (const Side& side : sides) {
+        std::fill(used.begin(), used.end(), 0);
+        for (std::size_t si = 0; si < sides.size(); ++si) {
+          const Side& side = sides[si];
           const Vec3& ps = jp_idx[side.k] == static_cast<int>(s) ? *np_pt[side.k] : *nd_pt[side.k];
           const std::vector<Vec3> Fa =
               point_force_earth(Rw, acc[s], gam[s], R[s].transpose() * (ps - d), begin);
           const HeadingTransfer h = fit_heading_transfer(Fa, side.Fb, use, tau);
           if (!h.ok || !(h.residual > 0.0)) continue;
+          used[si] = 1;
           const double wgt = 1.0 / (h.residual * h.residual);
           xsum += wgt * (Rw.front().transpose() * rotate_about_y(h.psi, side.x_other));
           wsum += wgt;
@@ -1042,7 +1046,8 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
       }
       if (wsum <= 0.0) continue;
       std::string from;
-      for (const Side& side : sides) from += (from.empty() ? "" : " + ") + joints[side.k].name;
+      for (std::size_t si = 0; si < sides.size(); ++si)
+        if (used[si]) from += (from.empty() ? "" : " + ") + joints[sides[si].k].name;
       const Mat3 Rn = in.nominal[s].q_si.toRotationMatrix();
       const Quat q_tilt_only(rotation_from_axes(up[s], Rn.transpose() * Vec3::UnitZ()));
       std::ostringstream m;
