@@ -218,16 +218,35 @@ Mat3 rotation_from_axes(const Vec3& y_in_imu, const Vec3& z_in_imu) {
 }
 
 /// An IMU's orientation (IMU -> its own tilt-only Earth frame) over samples [begin, end):
-/// E0 at begin, then the bias-corrected angular rate integrated sample by sample.
-std::vector<Mat3> integrate_attitude(const std::vector<Vec3>& w, const std::vector<double>& t,
-                                     std::size_t begin, std::size_t end, const Mat3& E0) {
+/// E0 at begin, then the bias-corrected angular rate integrated sample by sample. A sample with
+/// a missing IMU value (valid 0) takes the rate interpolated linearly in time between the valid
+/// samples around it (held at the window's ends), so a gap does not stop the rotation.
+std::vector<Mat3> integrate_attitude(const std::vector<Vec3>& w, const std::vector<char>& valid,
+                                     const std::vector<double>& t, std::size_t begin,
+                                     std::size_t end, const Mat3& E0) {
   std::vector<Mat3> R;
   R.reserve(end - begin);
   Mat3 r = E0;
+  std::size_t prev = end, next = begin;  // the valid samples around i (end: none yet)
   for (std::size_t i = begin; i < end; ++i) {
     R.push_back(r);
+    Vec3 wi = w[i];
+    if (!valid[i]) {
+      if (next <= i) {
+        next = i + 1;
+        while (next < end && !valid[next]) ++next;
+      }
+      if (prev != end && next < end)
+        wi = w[prev] + (w[next] - w[prev]) * ((t[i] - t[prev]) / (t[next] - t[prev]));
+      else if (prev != end)
+        wi = w[prev];
+      else if (next < end)
+        wi = w[next];
+    } else {
+      prev = i;
+    }
     const double dt = i + 1 < t.size() ? t[i + 1] - t[i] : 0.0;
-    const Vec3 v = w[i] * (dt > 0.0 && dt < 0.5 ? dt : 0.0);
+    const Vec3 v = wi * (dt > 0.0 && dt < 0.5 ? dt : 0.0);
     const double th = v.norm();
     if (th > 0.0) r = r * Eigen::AngleAxisd(th, v / th).toRotationMatrix();
   }
@@ -970,7 +989,7 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
       return excited ? Vec3(delta.segment<3>(3 * s)) : Vec3::Zero();
     };
     const auto attitude = [&](std::size_t s) {
-      return integrate_attitude(w[s], in.t, begin, end,
+      return integrate_attitude(w[s], valid, in.t, begin, end,
                                 rotation_from_axes(up[s], R[s].transpose() * Vec3::UnitZ()));
     };
     for (std::size_t s = 0; s < ns; ++s) {
