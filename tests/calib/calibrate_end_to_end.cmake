@@ -46,3 +46,10 @@ run_cmd(0 ${KINFUSE} calibrate --config ${SOURCE}/configs/lower_body_7.yaml
 if(NOT last_out MATCHES "r_shank heading refused: (no walking|too short)")
   message(FATAL_ERROR "the standing-only refusals are not named")
 endif()
+# A negative window for the hips' heading transfer is a usage error naming the option (exit 2),
+# nothing written.
+run_cmd(2 ${KINFUSE} calibrate --config ${SOURCE}/configs/lower_body_7.yaml
+        --recording ${WORK}/walk.csv --out ${WORK}/cal/neg.yaml --hip-heading-window-s -1)
+if(EXISTS ${WORK}/cal/neg.yaml OR NOT last_out MATCHES "--hip-heading-window-s must be >= 0")
+  message(FATAL_ERROR "a negative --hip-heading-window-s was not refused by name")
+endif()
