@@ -144,6 +144,23 @@ TEST(Calibrate, WithoutMagnetometersTheHatHeadingComesFromTheHipsWithin1p5Deg) {
   EXPECT_LT(e.max_point_m, 0.02);
 }
 
+// A still start of 30 s (10 s of it averaged): the hips' window starts where walking does, the
+// integration at the still period. Before, the 20 s after the still period were still standing,
+// and the hip centres' gravity alone turned the HAT 58.8 deg off.
+TEST(Calibrate, ALongStillStartMovesTheHipsWindowToTheWalking) {
+  sim::WalkConfig c = walk(2.0, 10.0, 0.03, 0.0, 5);
+  c.still_s = 30.0;
+  sim::Walker w(c);
+  const auto in = make_input(w);
+  const auto r = core::calib::calibrate(in);
+  const auto* hat = report(r, "hat", "heading");
+  ASSERT_NE(hat, nullptr);
+  EXPECT_EQ(hat->method.find("centre acceleration of r_hip + l_hip"), 0u) << hat->method;
+  EXPECT_GT(hat->excitation, 2.0);  // m/s^2 of horizontal hip-centre force: walking
+  const Errors e = errors(w, in, r);
+  EXPECT_LT(e.max_q_deg, 1.5);
+}
+
 // The standing-field path (the hips' transfer off): seed 11's gait-lab floor bends the right
 // thigh's standing field 2.2 deg steeper than the HAT's (the dip check drops it) while the left
 // thigh's agrees: the body heading comes from that one thigh. Before, fewer than two agreeing

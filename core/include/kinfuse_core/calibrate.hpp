@@ -128,6 +128,15 @@ struct CalibrationOptions {
                                        ///< from its ball joints' centre acceleration seen from
                                        ///< both sides (0: off; the standing field, else the
                                        ///< hips' dominant flexion axis)
+  double hip_heading_max_delay_s = 60.0;   ///< s from the still period to the start of walking
+                                           ///< (a hinge segment turning faster than 1 rad/s)
+                                           ///< beyond which the transfer is not tried (the
+                                           ///< integration would drift)
+  double hip_heading_min_force = 1.0;      ///< m/s^2: rms horizontal specific force of the
+                                           ///< hip centres below which it is not a heading
+                                           ///< (walking: about 4)
+  double hip_heading_min_coherence = 0.7;  ///< agreement of the two sides' horizontal forces
+                                           ///< after the rotation, 0..1 (walking: 0.98-1)
 };
 
 /// One estimated (or refused) quantity of one segment.

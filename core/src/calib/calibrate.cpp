@@ -972,12 +972,31 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
   std::vector<double> vec_res(ns, kMissing), vec_exc(ns, kMissing), vec_cond(ns, kMissing);
   std::vector<std::string> vec_from(ns), vec_samples(ns);
   if (opt.hip_heading_window_s > 0.0 && long_enough && walking && !lever_use.empty()) {
+    // The window starts where walking does (the first sample at which a hinge segment turns
+    // faster than 1 rad/s: a long still start would leave the hip centres nothing but gravity);
+    // the integration starts at the still period, where the segments are parallel.
     const std::size_t begin = res.motion_begin;
-    std::size_t end = begin;
-    while (end < N && in.t[end] - in.t[begin] < opt.hip_heading_window_s) ++end;
+    std::size_t onset = begin;
+    const auto turning = [&](std::size_t i) {
+      for (std::size_t s = 0; s < ns; ++s)
+        if (has_hinge[s] && valid[i] && w[s][i].norm() > 1.0) return true;
+      return false;
+    };
+    while (onset < N && !turning(onset)) ++onset;
+    std::size_t end = onset;
+    while (end < N && in.t[end] - in.t[onset] < opt.hip_heading_window_s) ++end;
+    if (onset < N && in.t[onset] - in.t[begin] > opt.hip_heading_max_delay_s) {
+      std::ostringstream m;
+      m.precision(3);
+      m << "the hips' centre accelerations were not used for the HAT's heading: walking starts "
+        << in.t[onset] - in.t[begin] << " s after the still period (at most "
+        << opt.hip_heading_max_delay_s << " s of integration allowed)";
+      res.notes.push_back(m.str());
+      end = begin;
+    }
     std::vector<char> use(end - begin, 0);
     for (std::size_t i : lever_use)
-      if (i >= begin && i < end) use[i - begin] = 1;
+      if (i >= onset && i < end) use[i - begin] = 1;
     std::vector<double> tau(end - begin);
     for (std::size_t k = 0; k < tau.size(); ++k) tau[k] = in.t[begin + k] - in.t[begin];
     // The fitted displacement where the data place the IMU (the report below refuses the
@@ -1018,6 +1037,7 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
              Rw.front() * (R[o].transpose() * Vec3::UnitX())});
       }
       if (sides.empty()) continue;
+      const Mat3 R_before = R[s];
       Vec3 d = Vec3::Zero();
       double wsum = 0.0, rsum = 0.0, esum = 0.0, csum = 1.0;
       Eigen::Matrix3d AtA = Eigen::Matrix3d::Zero();
@@ -1063,7 +1083,22 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
         const double prior = n_vec > 0 ? sigma_e * sigma_e / (sigma_p * sigma_p) : 0.0;
         d += (AtA + prior * Eigen::Matrix3d::Identity()).ldlt().solve(Atb - prior * d);
       }
-      if (wsum <= 0.0) continue;
+      if (wsum <= 0.0) {
+        R[s] = R_before;
+        continue;
+      }
+      if (esum / wsum < opt.hip_heading_min_force || csum < opt.hip_heading_min_coherence) {
+        // Too little horizontal acceleration, or the two sides do not agree: not a heading.
+        R[s] = R_before;
+        std::ostringstream m;
+        m.precision(3);
+        m << in.topology.segments[s].name
+          << " heading: the hips' centre accelerations were not used (rms horizontal force "
+          << esum / wsum << " m/s^2, " << opt.hip_heading_min_force << " needed; coherence " << csum
+          << ", " << opt.hip_heading_min_coherence << " needed)";
+        res.notes.push_back(m.str());
+        continue;
+      }
       std::string from;
       for (std::size_t si = 0; si < sides.size(); ++si)
         if (used[si]) from += (from.empty() ? "" : " + ") + joints[sides[si].k].name;
@@ -1083,7 +1118,7 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
       head.excitation = esum / wsum;
       head.condition = csum;
       head.change = angle_deg(q_tilt_only, Quat(R[s]));
-      head.samples = range_text(begin, end);
+      head.samples = range_text(onset, end);
       res.segments[s].q_si = Quat(R[s]).normalized();
       changed = true;
       if (n_vec > 0 && all_rigid) {
@@ -1096,7 +1131,7 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
         vec_res[s] = std::sqrt(se / n_vec);
         vec_cond[s] = lmax > 0.0 ? std::sqrt(lmin / lmax) : 0.0;
         vec_from[s] = from;
-        vec_samples[s] = range_text(begin, end);
+        vec_samples[s] = range_text(onset, end);
       }
     }
   }
