@@ -971,7 +971,8 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
   std::vector<Vec3> vec_delta(ns, Vec3::Zero());
   std::vector<double> vec_res(ns, kMissing), vec_exc(ns, kMissing), vec_cond(ns, kMissing);
   std::vector<std::string> vec_from(ns), vec_samples(ns);
-  if (opt.hip_heading_window_s > 0.0 && long_enough && walking && !lever_use.empty()) {
+  if (opt.hip_heading_window_s > 0.0 && have_still && long_enough && walking &&
+      !lever_use.empty()) {  // the still period gives the tilt, the bias and the parallel pose
     // The window starts where walking does (the first sample at which a hinge segment turns
     // faster than 1 rad/s: a long still start would leave the hip centres nothing but gravity);
     // the integration starts at the still period, where the segments are parallel.
