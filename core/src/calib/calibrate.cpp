@@ -106,11 +106,14 @@ HingeFit fit_hinge(const std::vector<Vec3>& wp, const std::vector<Vec3>& wd,
 }
 
 /// The principal axis of a segment's angular rate over `use` (its dominant flexion axis), the
-/// sign nearest `ref`.
+/// sign nearest `ref`; with a unit `normal_to`, of the rates projected normal to it.
 Vec3 principal_rate_axis(const std::vector<Vec3>& w, const std::vector<std::size_t>& use,
-                         const Vec3& ref) {
+                         const Vec3& ref, const Vec3& normal_to = Vec3::Zero()) {
   Mat3 C = Mat3::Zero();
-  for (std::size_t i : use) C += w[i] * w[i].transpose();
+  for (std::size_t i : use) {
+    const Vec3 v = w[i] - w[i].dot(normal_to) * normal_to;
+    C += v * v.transpose();
+  }
   const Eigen::SelfAdjointEigenSolver<Mat3> es(C);
   const Vec3 a = es.eigenvectors().col(2);
   return a.dot(ref) < 0.0 ? Vec3(-a) : a;
@@ -591,14 +594,7 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
     Vec3 z = Rn.transpose() * Vec3::UnitZ();
     if (opt.heading_pca && !hinge_votes[s].empty()) {
       // Principal axis of the segment's own angular rate, normal to Y.
-      Mat3 C = Mat3::Zero();
-      for (std::size_t i : motion) {
-        const Vec3 v = wf[s][i] - wf[s][i].dot(up[s]) * up[s];
-        C += v * v.transpose();
-      }
-      const Eigen::SelfAdjointEigenSolver<Mat3> es(C);
-      Vec3 a = es.eigenvectors().col(2);
-      if (a.dot(z) < 0.0) a = -a;
+      const Vec3 a = principal_rate_axis(wf[s], motion, z, up[s]);
       for (AxisVote& v : hinge_votes[s]) v.axis = a;
     }
     if (!votes.empty()) {
@@ -800,10 +796,13 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
   };
   fit_levers();
   // Excitation of a segment's weakest direction and the mismatch it leaves, as IMU displacement.
-  const auto lever_inconsistency = [&](std::size_t s) {
+  const auto weakest_excitation = [&](std::size_t s) {
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(Hdata.block<3, 3>(3 * s, 3 * s));
     const double lmin = std::max(0.0, es.eigenvalues().minCoeff());
-    const double excitation = lever_use.empty() ? 0.0 : std::sqrt(lmin / lever_use.size());
+    return lever_use.empty() ? 0.0 : std::sqrt(lmin / lever_use.size());
+  };
+  const auto lever_inconsistency = [&](std::size_t s) {
+    const double excitation = weakest_excitation(s);
     return excitation >= opt.min_lever_excitation && std::isfinite(seg_res[s])
                ? seg_res[s] / excitation
                : kMissing;
@@ -878,6 +877,7 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
                         " segment(s) stand in a field unlike the HAT's (norm or dip differ): "
                         "their standing field is not used");
   // Segments without a hinge (the HAT): the body heading through their own standing field.
+  std::vector<char> field_heading(ns, 0);
   if (have_phi)
     for (std::size_t s = 0; s < ns; ++s) {
       if (has_hinge[s] || !field_ok[s]) continue;
@@ -891,6 +891,7 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
       R[s] = Rm;
       changed = true;
       res.segments[s].q_si = Quat(Rm).normalized();
+      field_heading[s] = 1;
       head.estimated = true;
       head.method = "standing heading of " + std::to_string(phi_n) +
                     " hinge-calibrated segment(s) (" + phi_from +
@@ -1003,10 +1004,8 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
     // The fitted displacement where the data place the IMU (the report below refuses the
     // others), else the nominal place.
     const auto placed = [&](std::size_t s) -> Vec3 {
-      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(Hdata.block<3, 3>(3 * s, 3 * s));
-      const double lmin = std::max(0.0, es.eigenvalues().minCoeff());
-      const bool excited = std::sqrt(lmin / lever_use.size()) >= opt.min_lever_excitation;
-      return excited ? Vec3(delta.segment<3>(3 * s)) : Vec3::Zero();
+      return weakest_excitation(s) >= opt.min_lever_excitation ? Vec3(delta.segment<3>(3 * s))
+                                                               : Vec3::Zero();
     };
     const auto attitude = [&](std::size_t s) {
       return integrate_attitude(w[s], valid, in.t, begin, end,
@@ -1015,7 +1014,7 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
     for (std::size_t s = 0; s < ns; ++s) {
       if (has_hinge[s]) continue;
       QuantityReport& head = res.reports[head_report[s]];
-      const bool from_field = head.method.find("magnetic field") != std::string::npos;
+      const bool from_field = field_heading[s];
       struct Side {
         std::size_t k, other;
         std::vector<Vec3> Fb;
@@ -1045,8 +1044,10 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
       double se = 0.0;
       std::size_t n_vec = 0;
       std::vector<char> used(sides.size(), 0);
+      // The Earth frame's heading is arbitrary (psi is fitted in it and x goes back through it),
+      // so the attitude is integrated once, in the frame of the heading before the transfer.
+      const std::vector<Mat3> Rw = attitude(s);
       for (int pass = 0; pass < 6; ++pass) {  // psi, then the IMU place, which o turns with
-        const std::vector<Mat3> Rw = attitude(s);
         Vec3 xsum = Vec3::Zero();
         Eigen::Vector3d Atb = Eigen::Vector3d::Zero();
         AtA.setZero();
