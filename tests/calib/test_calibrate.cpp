@@ -55,6 +55,18 @@ const core::calib::QuantityReport* report(const core::calib::CalibrationResult& 
   return nullptr;
 }
 
+/// The HAT's heading report, which must exist and whose method must start with `source` (where
+/// the heading came from); nullptr if missing.
+const core::calib::QuantityReport* hat_heading_from(const core::calib::CalibrationResult& r,
+                                                    const std::string& source) {
+  const auto* hat = report(r, "hat", "heading");
+  EXPECT_NE(hat, nullptr);
+  if (hat) {
+    EXPECT_EQ(hat->method.find(source), 0u) << hat->method;
+  }
+  return hat;
+}
+
 /// Every quantity estimated; the HAT's lever arms, which the norms of the joint fit excite too
 /// little in gait (the pelvis rotates little), from the hips' centre-acceleration vectors.
 void expect_all_estimated(const core::calib::CalibrationResult& r) {
@@ -114,9 +126,7 @@ TEST(Calibrate, InAGaitLabFieldTheHatHeadingAndPlaceComeFromTheHipsCentreAcceler
     const Errors e = errors(w, in, r);
     EXPECT_LT(e.max_q_deg, 2.0) << "seed " << seed;
     EXPECT_LT(e.max_point_m, 0.02) << "seed " << seed;
-    const auto* hat = report(r, "hat", "heading");
-    ASSERT_NE(hat, nullptr);
-    EXPECT_EQ(hat->method.find("centre acceleration of r_hip + l_hip"), 0u) << hat->method;
+    hat_heading_from(r, "centre acceleration of r_hip + l_hip");
     for (const char* seg : {"r_foot", "l_foot", "r_shank", "l_thigh"})
       EXPECT_NE(report(r, seg, "heading")->method.find("hinge axis"), std::string::npos) << seg;
     bool noted = false;
@@ -135,9 +145,8 @@ TEST(Calibrate, WithoutMagnetometersTheHatHeadingComesFromTheHipsWithin1p5Deg) {
   for (auto& m : in.mag) m.clear();
   const auto r = core::calib::calibrate(in);
   expect_all_estimated(r);
-  const auto* hat = report(r, "hat", "heading");
+  const auto* hat = hat_heading_from(r, "centre acceleration of r_hip + l_hip");
   ASSERT_NE(hat, nullptr);
-  EXPECT_EQ(hat->method.find("centre acceleration of r_hip + l_hip"), 0u) << hat->method;
   EXPECT_NE(hat->method.find("dominant flexion axis"), std::string::npos) << hat->method;
   const Errors e = errors(w, in, r);
   EXPECT_LT(e.max_q_deg, 1.5);
@@ -153,9 +162,8 @@ TEST(Calibrate, ALongStillStartMovesTheHipsWindowToTheWalking) {
   sim::Walker w(c);
   const auto in = make_input(w);
   const auto r = core::calib::calibrate(in);
-  const auto* hat = report(r, "hat", "heading");
+  const auto* hat = hat_heading_from(r, "centre acceleration of r_hip + l_hip");
   ASSERT_NE(hat, nullptr);
-  EXPECT_EQ(hat->method.find("centre acceleration of r_hip + l_hip"), 0u) << hat->method;
   EXPECT_GT(hat->excitation, 2.0);  // m/s^2 of horizontal hip-centre force: walking
   const Errors e = errors(w, in, r);
   EXPECT_LT(e.max_q_deg, 1.5);
@@ -174,10 +182,7 @@ TEST(Calibrate, InAGaitLabFieldOneThighWhoseFieldAgreesCarriesTheBodyHeading) {
   core::calib::CalibrationOptions opt;
   opt.hip_heading_window_s = 0.0;
   const auto r = core::calib::calibrate(in, opt);
-  const auto* hat = report(r, "hat", "heading");
-  ASSERT_NE(hat, nullptr);
-  EXPECT_EQ(hat->method.find("standing heading of 1 hinge-calibrated segment(s) (l_thigh)"), 0u)
-      << hat->method;
+  hat_heading_from(r, "standing heading of 1 hinge-calibrated segment(s) (l_thigh)");
   const Errors e = errors(w, in, r);
   EXPECT_LT(e.max_q_deg, 2.0);
 }
