@@ -56,8 +56,10 @@ struct KneeRun {
 };
 
 /// Runs the knee for `seconds`, the shank started with a heading error of `heading_error`.
+/// With `field` false the IMUs have no magnetometer at all (NaN), so the filters start without
+/// an Earth field; otherwise a field is measured and withheld after start-up.
 KneeRun run_knee(const std::string& constraint, const std::string& params, double swing,
-                 double flex, double seconds, double heading_error) {
+                 double flex, double seconds, double heading_error, bool field = true) {
   const Topology t = parse_topology(parse_config_text(knee_topology(constraint, params), "knee"));
   check_topology(t);
   RecordingLayout layout;
@@ -70,7 +72,8 @@ KneeRun run_knee(const std::string& constraint, const std::string& params, doubl
   auto fill = [&](double time) {
     frame.t = time;
     for (std::size_t k = 0; k < 2; ++k)
-      frame.imus[k] = test::imu_sample(m, k, time, Vec3(20, -40, 5));
+      frame.imus[k] =
+          test::imu_sample(m, k, time, field ? Vec3(20, -40, 5) : Vec3::Constant(std::nan("")));
   };
   const double t0 = 0.0;
   fill(t0);
@@ -120,6 +123,25 @@ TEST(JointConstraints, FlexingHingeRemovesARelativeHeadingErrorWithoutMagnetomet
   EXPECT_GT(hinge.last.excitation, 1.5);  // rms flexion rate 0.6 * 5.65 / sqrt(2) = 2.4 rad/s
   EXPECT_LT(hinge.last.residual, 2.0 * kDeg);
   EXPECT_FALSE(hinge.last.flagged);
+}
+
+TEST(JointConstraints, FlexingHingeRemovesARelativeHeadingErrorWithoutAnyField) {
+  // No magnetometer at all: each filter's heading starts as a gauge (no variance along it), so
+  // before the hinge's first correction ended the gauge the correction had nothing to move and
+  // the 10 deg stayed. Now it must come down as with a field withheld.
+  const KneeRun floor = run_knee("none", "", 0.4, 0.6, 60.0, 0.0, false);
+  const KneeRun free = run_knee("none", "", 0.4, 0.6, 60.0, 10.0 * kDeg, false);
+  const KneeRun hinge = run_knee("hinge", "", 0.4, 0.6, 60.0, 10.0 * kDeg, false);
+  const KneeRun withheld = run_knee("hinge", "", 0.4, 0.6, 60.0, 10.0 * kDeg, true);
+  std::printf(
+      "[hinge, no field] relative error after 5 s / 60 s: %.3f / %.3f deg (field withheld "
+      "%.3f / %.3f, no constraint %.3f, floor %.3f deg)\n",
+      hinge.error_5s / kDeg, hinge.last_error / kDeg, withheld.error_5s / kDeg,
+      withheld.last_error / kDeg, free.last_error / kDeg, floor.last_error / kDeg);
+  EXPECT_GT(free.last_error, 9.0 * kDeg);
+  EXPECT_LT(hinge.last_error, floor.last_error + 0.5 * kDeg);
+  EXPECT_LT(hinge.error_5s, 5.0 * kDeg);
+  EXPECT_NEAR(hinge.last_error, withheld.last_error, 0.3 * kDeg);
 }
 
 TEST(JointConstraints, DecimatedHingeCorrectsAsFastAsTheEveryStepHinge) {

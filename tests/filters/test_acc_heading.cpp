@@ -41,10 +41,11 @@ TEST(ModelEkfAccHeading, DroppedTheHeadingDriftsWithTheGyroBiasKeptTheLeverArmBo
   std::printf("heading error after %.0f s: kept %.2f deg, dropped %.2f deg\n", seconds,
               last_abs(kept.heading_deg), last_abs(dropped.heading_deg));
   // The bias integrates to a heading drift of the order of |b| t (0.5 deg/s x 60 s = 30 deg):
-  // dropped, it all shows (measured 38.9 deg); kept, a1's horizontal direction holds the
-  // heading at a lag behind the bias (measured 12.7 deg).
+  // dropped, it all shows (measured 38.9 deg); kept, a1's horizontal direction ends the
+  // heading's gauge (no field: quat_rate_ekf.hpp) and then holds it (measured 1.5 deg; 12.7
+  // deg when the gauge lasted the whole run and only the rate's uncertainty reached the heading).
   EXPECT_GT(last_abs(dropped.heading_deg), 20.0);
-  EXPECT_LT(last_abs(kept.heading_deg), 0.5 * last_abs(dropped.heading_deg));
+  EXPECT_LT(last_abs(kept.heading_deg), 3.0);
   // The inclination is still the accelerometer's in both.
   EXPECT_LT(median(kept.inclination_deg), 1.0);
   EXPECT_LT(median(dropped.inclination_deg), 1.0);

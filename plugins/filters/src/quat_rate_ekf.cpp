@@ -500,6 +500,14 @@ void QuatRateEkf::initialise(const StillPeriod& still) {
   estimate_.diagnostics.covariance_trace = covariance().trace();
 }
 
+void QuatRateEkf::release_heading_gauge() {
+  if (!heading_free_) return;
+  heading_free_ = false;
+  const double p0 = settings_.p0_quat;
+  const Vec4 d = heading_direction(x_.segment<4>(kQuat));
+  P_core_.block<4, 4>(kQuat, kQuat) += p0 * p0 * d * d.transpose();
+}
+
 void QuatRateEkf::predict(double dt) {
   P_core_ = predict_core_projected(P_core_, x_, proj_norm_, dt, q_diag_ * dt,
                                    settings_.taylor2);  // eq 21
@@ -593,10 +601,10 @@ void QuatRateEkf::gather(const FilterInput& in, const InputValidity& v, Batch* b
       // parent: a rotation by phi about Earth Y moves h_a by phi S_R^T (e_y x E_a1), so these
       // rows carry heading information when the horizontal |E_a1| exceeds their sigma (and
       // acc_heading keeps it).
-      if (st.motion_bias.time > 0.0 && model_ == AccelerometerModel::kKinematic && in.a1_known &&
-          st.acc_heading > 0.0 &&
+      if (model_ == AccelerometerModel::kKinematic && in.a1_known && st.acc_heading > 0.0 &&
           ctx.a1_earth[0] * ctx.a1_earth[0] + ctx.a1_earth[2] * ctx.a1_earth[2] > av) {
-        motion_bias_.note_heading_observed();
+        release_heading_gauge();
+        if (st.motion_bias.time > 0.0) motion_bias_.note_heading_observed();
       }
     }
   }

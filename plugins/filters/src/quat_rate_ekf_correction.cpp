@@ -41,6 +41,7 @@ bool QuatRateEkf::correct_orientation(const OrientationCorrection& c) {
   if (!initialised_) return false;
   CorrectionRows rows;
   if (!correction_rows(c, &rows)) return false;
+  release_heading_gauge();  // the chain observes the heading: it is no longer a gauge
   // The posterior core covariance (projected, G_core P_core G_core^T; G_core = diag(I, I, N)).
   const Mat4 N = last_projection_q_block();
   CoreCov C = P_core_;

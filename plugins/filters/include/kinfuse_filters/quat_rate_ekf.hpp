@@ -62,6 +62,14 @@
 //    about Earth Y moves h_a by S_R^T (e_y x E_a1)). No state is added: the cost is a
 //    quaternion product, a rotation matrix and two low-passes per step. While at rest the
 //    rest estimate (RestDetector's low-pass) takes over from the current bias.
+//  - No field at all (no magnetometer columns, or use_magnetometer false): the heading starts
+//    as a gauge, the start-up convention with no variance along it and no process noise on it,
+//    so accelerometer innovations cannot walk an unobservable heading (a lone segment, a root).
+//    The gauge ends at the first heading observation from the chain (an orientation correction
+//    of a constraint, or accelerometer rows with a heading-informative joint acceleration handed
+//    on, as for the motion bias below): the start-up variance along the heading is restored and
+//    the heading is from then on uncertain as with a field withheld (`magnetometer: off`), so
+//    the chain's constraints and joint accelerations can hold the relative headings.
 //  - Missing (NaN) measurement rows are skipped; the state never sees them.
 //  - One step is gather (checks, differentiator, rest, innovations and gates per named row),
 //    update (eqs 22-24 on the core block) and publish (projection, estimate, diagnostics).
@@ -232,6 +240,9 @@ class QuatRateEkf : public Filter, public OrientationCorrectable {
     MeasurementContext ctx;
   };
 
+  /// Ends the heading gauge (no-op with a field or once ended): P_qq gets back the start-up
+  /// variance initial_quat_std^2 along the heading direction, and the heading process noise.
+  void release_heading_gauge();
   /// project() without zeroing *G first (only its non-zero blocks are written); returns |q|.
   static double project_into(const State& x, State* y, ProjectionJacobian* G);
   /// M C M^T + diag(q_diag) for M = [I dtI 0; 0 I 0; Mq] (eq 21 on the core block).
@@ -263,7 +274,7 @@ class QuatRateEkf : public Filter, public OrientationCorrectable {
   Vec3 gyro_bias_ = Vec3::Zero();
   Vec3 model_acc_mean_ = Vec3::Zero();  // running mean of the modelled IMU acceleration, Earth
   LowpassGainCache model_acc_mean_gain_;
-  bool heading_free_ = false;  // no magnetometer: the heading is a gauge (no variance along it)
+  bool heading_free_ = false;  // no field: the heading is a gauge (no variance along it)
   RateDifferentiator differentiator_;
   AccelerometerGate acc_gate_;
   MagDisturbanceDetector mag_detector_;
