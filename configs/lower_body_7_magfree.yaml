@@ -11,7 +11,8 @@
 # largest growth of any joint angle median from minute 1 to minute 15, worst over the 7 walks,
 # 0.31 deg (lower_body_7.yaml with '*.magnetometer=off': 1.84 deg; with quat_process_noise
 # 0.008 alone: 0.89 deg); worst adduction/rotation median 1.08 deg (1.51); mean flexion median
-# 0.46 deg (0.49); common heading drift -1.5 to +7.0 deg/min (-0.4 to +6.3). Among
+# 0.46 deg (0.49); common heading drift -1.5 to +7.0 deg/min (-0.4 to +6.3) before the heading
+# gauge (below). Among
 # motion_bias_time 30/50/100/200 s x quat_process_noise 0.004/0.006/0.008/0.012 this measured
 # best (30 s alone: 0.41 deg growth, 1.19 deg add/rot). On 2-min lab-like walks (10 deg mount
 # and 3 cm lever-arm errors, exact description) it is on par with '*.magnetometer=off':
@@ -36,6 +37,17 @@ startup:
 filter_defaults:
   model_ekf: {acc_noise: 0.7, acc_adaptive_noise: 0.2, quat_process_noise: 0.008,
               motion_bias_time: 100.0}
+
+# The body's common heading is not observed by anything here; relative corrections (the joint
+# accelerations move the child only) still turned the whole body by 1-9 deg/min. The gauge turns
+# every segment back by the mean heading the filters moved beyond their own gyroscopes'
+# integration, so the common heading drifts at the rate of gyro integration and the joint angles
+# are unchanged (docs/joint_constraints.md, "The heading gauge"). 15-min gait-lab walks, seeds
+# 1-3 and stairs: HAT drift -0.2..+0.3 deg/min (none: +1.2..+8.8), worst segment median
+# 10.6 deg (none: 67). `mode: none` restores the chain without it.
+heading_gauge:
+  mode: gyro                 # none (default) | gyro: the common heading follows gyro integration
+  interval: 0.1              # s: how often the chain is turned back (default 0.1)
 
 switching:
   policy: toe_off            # SwitchingPolicy plugin: toe_off (paper) | max_load | fixed

@@ -3,6 +3,7 @@
 #include <ostream>
 
 #include "kinfuse/filter.hpp"
+#include "kinfuse/heading_shift.hpp"
 #include "kinfuse/orientation_correction.hpp"
 #include "kinfuse/plugin.hpp"
 #include "kinfuse/segment_model.hpp"
@@ -14,12 +15,17 @@ namespace kinfuse {
 Plugin::~Plugin() = default;
 Filter::~Filter() = default;
 OrientationCorrectable::~OrientationCorrectable() = default;
+HeadingShiftable::~HeadingShiftable() = default;
 SegmentModel::~SegmentModel() = default;
 SensorDriver::~SensorDriver() = default;
 SwitchingPolicy::~SwitchingPolicy() = default;
 
 OrientationCorrectable* orientation_correction(Filter& filter) {
   return dynamic_cast<OrientationCorrectable*>(&filter);
+}
+
+HeadingShiftable* heading_shift(Filter& filter) {
+  return dynamic_cast<HeadingShiftable*>(&filter);
 }
 
 const char* to_string(PluginKind kind) {

@@ -27,10 +27,11 @@ using test::vec;
 /// The knee of test::knee_motion as a topology: shank s0 (root, contact at the ankle J0) and
 /// thigh s1 joined at the knee J1 with `constraint` (a hinge about segment Z in both frames).
 std::string knee_topology(const std::string& constraint, const std::string& params,
-                          const std::string& filter = "gravity_ekf") {
+                          const std::string& filter = "gravity_ekf",
+                          const std::string& top_level = "") {
   std::ostringstream os;
   os << "kinfuse_topology: 1\nname: knee\nstartup: {still_seconds: 0}\n"
-     << "switching: {policy: test_root, params: {root: s0}}\nsegments:\n"
+     << top_level << "switching: {policy: test_root, params: {root: s0}}\nsegments:\n"
      << "  - {name: s0, imu: i0, root: true, model: test_rigid, filter: " << filter
      << ", "
         "magnetometer: off,\n     model_params: {points: {J0: "
@@ -53,14 +54,18 @@ struct KneeRun {
   double max_error = 0.0;           ///< largest after the first 10 s, rad
   JointConstraintDiagnostics last;  ///< diagnostics of the last step
   std::vector<Quat> q0_est;         ///< every step's shank estimate (bit-identity checks)
+  std::vector<double> relative;     ///< every step's relative orientation error, rad
+  double mean_heading_error = 0.0;  ///< at the end: mean over both of the Earth-Y error, rad
 };
 
 /// Runs the knee for `seconds`, the shank started with a heading error of `heading_error`.
 /// With `field` false the IMUs have no magnetometer at all (NaN), so the filters start without
 /// an Earth field; otherwise a field is measured and withheld after start-up.
 KneeRun run_knee(const std::string& constraint, const std::string& params, double swing,
-                 double flex, double seconds, double heading_error, bool field = true) {
-  const Topology t = parse_topology(parse_config_text(knee_topology(constraint, params), "knee"));
+                 double flex, double seconds, double heading_error, bool field = true,
+                 const std::string& top_level = "") {
+  const Topology t = parse_topology(
+      parse_config_text(knee_topology(constraint, params, "gravity_ekf", top_level), "knee"));
   check_topology(t);
   RecordingLayout layout;
   layout.imu_sources = {"i0", "i1"};
@@ -102,6 +107,13 @@ KneeRun run_knee(const std::string& constraint, const std::string& params, doubl
     r.last_error = err;
     r.last = out.constraints[0];
     r.q0_est.push_back(out.segments[0].q);
+    r.relative.push_back(err);
+    r.mean_heading_error = 0.0;
+    for (std::size_t k = 0; k < 2; ++k) {
+      Quat d = out.segments[k].q * test::orientation(m[k], time).conjugate();
+      if (d.w() < 0.0) d.coeffs() *= -1.0;
+      r.mean_heading_error += d.y();  // sin(angle / 2) * axis_y: ~ half the Earth-Y angle
+    }
   }
   return r;
 }
@@ -142,6 +154,77 @@ TEST(JointConstraints, FlexingHingeRemovesARelativeHeadingErrorWithoutAnyField) 
   EXPECT_LT(hinge.last_error, floor.last_error + 0.5 * kDeg);
   EXPECT_LT(hinge.error_5s, 5.0 * kDeg);
   EXPECT_NEAR(hinge.last_error, withheld.last_error, 0.3 * kDeg);
+}
+
+TEST(JointConstraints, HeadingGaugeTurnsTheChainWithoutChangingItsRelativeOrientation) {
+  // Exact gyroscopes: gyro integration is the truth, so the gauge holds the two segments' mean
+  // heading error where it started (10 deg on the shank, 0 on the thigh: a mean of 5 deg) while
+  // the hinge takes out the relative 10 deg as without the gauge (whose hinge split moves the
+  // mean: 4.62 deg measured).
+  const std::string gauge = "heading_gauge: {mode: gyro}\n";
+  const KneeRun off = run_knee("hinge", "", 0.4, 0.6, 60.0, 10.0 * kDeg, false);
+  const KneeRun on = run_knee("hinge", "", 0.4, 0.6, 60.0, 10.0 * kDeg, false, gauge);
+  ASSERT_EQ(off.relative.size(), on.relative.size());
+  double worst = 0.0;
+  for (std::size_t i = 0; i < on.relative.size(); ++i)
+    worst = std::max(worst, std::abs(on.relative[i] - off.relative[i]));
+  // d.y() summed over both is sin(e0/2) + sin(e1/2); the mean Earth-Y error is about that.
+  const double mean_on = on.mean_heading_error / kDeg, mean_off = off.mean_heading_error / kDeg;
+  std::printf(
+      "[gauge] relative error difference at most %.2e deg; mean heading error at 60 s: gauge "
+      "%.3f deg, none %.3f deg (start 5)\n",
+      worst / kDeg, mean_on, mean_off);
+  // A common turn changes nothing relative in exact arithmetic; the two runs' rounding differs
+  // (measured: 2.3e-3 deg at most over 60 s). One segment turned alone would show degrees.
+  EXPECT_LT(worst, 0.01 * kDeg);
+  EXPECT_LT(on.last_error, off.last_error + 0.01 * kDeg);
+  EXPECT_NEAR(mean_on, 5.0, 0.1);
+}
+
+TEST(JointConstraints, HeadingGaugeErrorsNameTheSegmentAndTheKey) {
+  auto build = [](const std::string& text) {
+    Topology t = parse_topology(parse_config_text(text, "knee.yaml"));
+    check_topology(t);
+    RecordingLayout layout;
+    layout.imu_sources = {"i0", "i1"};
+    PluginLoader loader{{KINFUSE_CHAIN_TEST_PLUGIN_DIR, KINFUSE_PLUGIN_OUTPUT_DIR}};
+    Chain chain(t, layout, loader);
+  };
+  auto message = [&](const std::string& text) -> std::string {
+    try {
+      build(text);
+    } catch (const Error& e) {
+      return e.what();
+    }
+    return "";
+  };
+  const std::string gauge = "heading_gauge: {mode: gyro}\n";
+  EXPECT_NO_THROW(build(knee_topology("hinge", "", "gravity_ekf", gauge)));
+  // A filter without the capability (test_oracle): named with its segment.
+  std::string m = message(knee_topology("hinge", "", "test_oracle", gauge));
+  EXPECT_NE(m.find("segment 's0'"), std::string::npos) << m;
+  EXPECT_NE(m.find("HeadingShiftable"), std::string::npos) << m;
+  // A magnetometer the filter fuses is an absolute heading: refused by segment.
+  std::string with_mag = knee_topology("hinge", "", "gravity_ekf", gauge);
+  with_mag.replace(with_mag.find("magnetometer: off"), 17, "magnetometer: use");
+  m = message(with_mag);
+  EXPECT_NE(m.find("segment 's0'"), std::string::npos) << m;
+  EXPECT_NE(m.find("magnetometer: use"), std::string::npos) << m;
+  // Bad values name the key.
+  m = message(knee_topology("hinge", "", "gravity_ekf", "heading_gauge: {mode: gyroscope}\n"));
+  EXPECT_NE(m.find("heading_gauge.mode must be none or gyro"), std::string::npos) << m;
+  m = message(knee_topology("hinge", "", "gravity_ekf", "heading_gauge: {interval: -1}\n"));
+  EXPECT_NE(m.find("heading_gauge.interval"), std::string::npos) << m;
+  m = message(knee_topology("hinge", "", "gravity_ekf", "heading_gauge: {mod: gyro}\n"));
+  EXPECT_NE(m.find("mod"), std::string::npos) << m;
+  // Overrides: heading_gauge.mode and .interval, nothing else.
+  Topology t = parse_topology(parse_config_text(knee_topology("hinge", ""), "knee.yaml"));
+  EXPECT_FALSE(t.heading_gauge.gyro);
+  apply_override(t, parse_override("heading_gauge.mode=gyro"));
+  apply_override(t, parse_override("heading_gauge.interval=0.5"));
+  EXPECT_TRUE(t.heading_gauge.gyro);
+  EXPECT_EQ(t.heading_gauge.interval, 0.5);
+  EXPECT_THROW(apply_override(t, parse_override("heading_gauge.colour=red")), DataError);
 }
 
 TEST(JointConstraints, DecimatedHingeCorrectsAsFastAsTheEveryStepHinge) {

@@ -68,5 +68,10 @@ TEST(StepAllocation, SevenSegmentChainStepWithAutomaticMagnetometersAllocatesNot
   expect_steps_allocate_nothing({"*.magnetometer=auto"});
 }
 
+TEST(StepAllocation, SevenSegmentChainStepWithTheHeadingGaugeAllocatesNothing) {
+  // Every magnetometer withheld and the common heading held to gyro integration.
+  expect_steps_allocate_nothing({"*.magnetometer=off", "heading_gauge.mode=gyro"});
+}
+
 }  // namespace
 }  // namespace kinfuse::core

@@ -337,5 +337,104 @@ TEST_F(SoftTissueWalk, DefaultChainKeepsTheHipsRotationThatTheMeanOfTheModelTurn
   EXPECT_LT(worst(now, segments, "orientation"), 3.0);
 }
 
+// A magnetometer-free walk: 2 minutes, seed 9, IMUs 10 deg off, 3 cm lever-arm errors, the true
+// mounting in the description, and the recording written again without its magnetometer
+// columns (an IMU without one). configs/lower_body_7_magfree.yaml on it (issue 12 item 3).
+class MagnetometerFreeWalk : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = make_fixture_dir("kinfuse-magfree-");
+    ASSERT_NO_FATAL_FAILURE(
+        simulate("--minutes 2 --seed 9 --mount-error-deg 10 --lever-arm-error-cm 3 "
+                 "--exact-description --trial walk",
+                 *dir_));
+    // Drop every *_mag_* column.
+    std::ifstream in(*dir_ / "walk.csv");
+    std::ofstream out(*dir_ / "nomag.csv");
+    std::vector<bool> keep;
+    std::string line;
+    bool header = true;
+    while (std::getline(in, line)) {
+      if (!line.empty() && line[0] == '#') {
+        out << line << "\n";
+        continue;
+      }
+      std::istringstream cells(line);
+      std::string cell, row;
+      std::size_t k = 0;
+      while (std::getline(cells, cell, ',')) {
+        if (header) keep.push_back(cell.find("_mag_") == std::string::npos);
+        if (k < keep.size() && keep[k]) row += (row.empty() ? "" : ",") + cell;
+        ++k;
+      }
+      out << row << "\n";
+      header = false;
+    }
+    out.close();
+    fs::copy_file(*dir_ / "walk_description.yaml", *dir_ / "nomag_description.yaml");
+  }
+  static void TearDownTestSuite() { remove_fixture_dir(dir_); }
+  static TrialResult run(const std::string& overrides = "") {
+    return run_variant(
+        "magfree=" + (kSource / "configs" / "lower_body_7_magfree.yaml").string() + overrides,
+        *dir_ / "nomag.csv");
+  }
+  static double worst(const TrialResult& r, const std::vector<std::string>& targets,
+                      const std::string& axis) {
+    double w = 0.0;
+    for (const auto& t : targets) w = std::max(w, row(r, t, axis, "all")->score.abs_error.median);
+    return w;
+  }
+  static const std::vector<std::string>& joints() {
+    static const std::vector<std::string> j{"r_hip",  "l_hip",   "r_knee",
+                                            "l_knee", "r_ankle", "l_ankle"};
+    return j;
+  }
+  static const std::vector<std::string>& segments() {
+    static const std::vector<std::string> s{"r_foot",  "r_shank", "r_thigh", "hat",
+                                            "l_thigh", "l_shank", "l_foot"};
+    return s;
+  }
+
+ private:
+  static fs::path* dir_;
+};
+fs::path* MagnetometerFreeWalk::dir_ = nullptr;
+
+TEST_F(MagnetometerFreeWalk, WithoutMagnetometerColumnsTheChainStillHoldsTheHipsRotation) {
+  // Without any field each filter's heading started as a gauge that nothing could correct, so
+  // the legs' headings splayed by their gyroscopes' integration (left hip rotation 3.31 deg on
+  // this walk); the chain's first heading observation now ends the gauge.
+  const TrialResult r = run();
+  ASSERT_TRUE(r.error.empty()) << r.error;
+  const double rot = worst(r, {"r_hip", "l_hip"}, "rot");
+  std::printf("worst hip rotation %.2f, adduction %.2f, flexion %.2f deg\n", rot,
+              worst(r, joints(), "add"), worst(r, joints(), "flex"));
+  EXPECT_LT(rot, 1.5);  // measured 0.74
+  EXPECT_LT(worst(r, joints(), "add"), 1.5);
+}
+
+TEST_F(MagnetometerFreeWalk, HeadingGaugeHoldsTheBodyHeadingAndLeavesTheJointAnglesAlone) {
+  const TrialResult gauge = run();
+  const TrialResult none = run(",heading_gauge.mode=none");
+  ASSERT_TRUE(gauge.error.empty()) << gauge.error;
+  ASSERT_TRUE(none.error.empty()) << none.error;
+  double diff = 0.0;
+  for (const auto& j : joints())
+    for (const char* axis : {"flex", "add", "rot"})
+      diff = std::max(diff, std::abs(row(gauge, j, axis, "all")->score.abs_error.median -
+                                     row(none, j, axis, "all")->score.abs_error.median));
+  const double seg_gauge = worst(gauge, segments(), "orientation");
+  const double seg_none = worst(none, segments(), "orientation");
+  std::printf(
+      "worst segment orientation median: gauge %.2f, none %.2f deg; joint-angle medians differ by "
+      "%.4f deg at most\n",
+      seg_gauge, seg_none, diff);
+  // Measured: 0.57 / 3.04 deg (the common heading drifted 10 deg in 2 minutes without it).
+  EXPECT_LT(seg_gauge, 1.5);
+  EXPECT_GT(seg_none, 2.0 * seg_gauge);
+  EXPECT_LT(diff, 0.01);  // a common turn: the joint angles are the chain's own
+}
+
 }  // namespace
 }  // namespace kinfuse::core::eval

@@ -110,6 +110,19 @@ struct StartupSpec {
   std::string where;
 };
 
+/// The `heading_gauge:` section (docs/joint_constraints.md, "The heading gauge"). Without an
+/// absolute heading reference the chain's common heading is a gauge: corrections that are each
+/// relative (the joint acceleration handed on, the hinges) can still turn the whole body where
+/// their model errors do not cancel. `mode: gyro` turns every segment back by the mean over the
+/// segments of what their filters moved the heading beyond their gyroscope's integration, so
+/// the common heading drifts at the rate of gyro integration while the relative headings stay
+/// the chain's. Every filter must then have the SDK capability HeadingShiftable.
+struct HeadingGaugeSpec {
+  bool gyro = false;      ///< `mode: gyro` (true) | `none` (false, the default and the paper)
+  double interval = 0.1;  ///< s: the accumulated mean is turned back this often
+  std::string where;
+};
+
 /// The `driver:` section of a topology or recording description: which SensorDriver reads the
 /// recording, and its parameters (`kinfuse plugins show NAME`). Command-line `--driver` and
 /// `--driver-param` come on top (run_assembly.hpp).
@@ -156,6 +169,7 @@ struct Topology {
                                                     ///< relative to the topology file)
   DriverSpec driver;                                ///< `driver:` (topology, then description)
   StartupSpec startup;
+  HeadingGaugeSpec heading_gauge;
   SwitchingSpec switching;
   std::vector<SegmentSpec> segments;  ///< configuration order
   std::vector<JointSpec> joints;      ///< configuration order

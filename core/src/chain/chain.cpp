@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "filter_guard.hpp"
+#include "heading_gauge.hpp"
 #include "joint_constraint.hpp"
 #include "kinfuse/errors.hpp"
 #include "kinfuse/kinematics.hpp"
@@ -129,6 +130,8 @@ struct Chain::Impl {
   std::vector<std::uint8_t> mag_mode;            ///< per segment: kMagUse, kMagOff or kMagAuto
   std::vector<MagGateState> mag_gates;           ///< per segment (auto only): the field test
   std::vector<OrientationCorrectable*> mag_cov;  ///< per segment (auto): covariance, or nullptr
+  std::vector<HeadingShiftable*> gauge_shift;    ///< per segment with heading_gauge: gyro
+  HeadingGaugeState gauge;                       ///< heading_gauge.hpp
   std::vector<std::uint8_t> mag_reference;       ///< per segment: one of the trusted (reference)
   MagGateSettings mag_settings;
   MagReference mag_ref;                      ///< the trusted segments' Earth field at start-up
@@ -147,6 +150,8 @@ struct Chain::Impl {
   void build_constraints();
   void build_mag_reference_set();
   void apply_constraints(double dt);
+  void build_heading_gauge();
+  void apply_heading_gauge(const Frame& frame, double dt);
   void step_segment(const WalkStep& w, const Frame& frame, double dt);
   [[noreturn]] void bad_root(const RootDecision& d, double t) const;
 };
@@ -326,6 +331,50 @@ void Chain::Impl::apply_constraints(double dt) {
   }
 }
 
+void Chain::Impl::build_heading_gauge() {
+  if (!topology.heading_gauge.gyro) return;
+  gauge_shift.assign(segments.size(), nullptr);
+  for (std::size_t s = 0; s < segments.size(); ++s) {
+    if (mag_mode[s] != kMagOff) {
+      // A field the filter fuses is an absolute heading: the gauge would turn back what it
+      // corrects.
+      const SegmentSpec& spec = topology.segments[s];
+      throw DataError("heading_gauge" + where_of(topology.heading_gauge.where) +
+                      ": mode gyro is for a chain without an absolute heading, but segment '" +
+                      spec.name + "'" + where_of(spec.where) +
+                      " has magnetometer: " + spec.magnetometer +
+                      "; set magnetometer: off on every segment or heading_gauge.mode: none");
+    }
+    gauge_shift[s] = heading_shift(*segments[s].filter);
+    if (gauge_shift[s] == nullptr) {
+      const SegmentSpec& spec = topology.segments[s];
+      throw DataError("heading_gauge" + where_of(topology.heading_gauge.where) +
+                      ": mode gyro turns every segment, but the filter '" + spec.filter +
+                      "' of segment '" + spec.name + "'" + where_of(spec.where) +
+                      " has no heading-shift capability (SDK HeadingShiftable); use a filter "
+                      "that has it (model_ekf, gravity_ekf) or heading_gauge.mode: none");
+    }
+  }
+}
+
+void Chain::Impl::apply_heading_gauge(const Frame& frame, double dt) {
+  for (std::size_t s = 0; s < segments.size(); ++s) {
+    const SegmentRuntime& rt = segments[s];
+    const Vec3 gyr = rotate(rt.q_si, frame.imus[static_cast<std::size_t>(rt.imu)].gyr);
+    gauge.add(s, out.segments[s].q, gyr, out.segments[s].omega, dt);
+  }
+  gauge.elapsed += dt;
+  if (gauge.elapsed + 1e-9 < topology.heading_gauge.interval) return;
+  const double m = gauge.mean_excess();
+  for (std::size_t s = 0; s < segments.size(); ++s) {
+    if (gauge_shift[s]->shift_heading(-m)) {
+      out.segments[s] = segments[s].filter->estimate();
+      gauge.q_last[s] = out.segments[s].q;
+    }
+  }
+  gauge.turned_back(m);
+}
+
 void Chain::Impl::build_walks() {
   // Breadth-first from each candidate over the joint graph (a forest, check_topology()).
   const std::size_t n = segments.size();
@@ -444,6 +493,7 @@ Chain::Chain(const Topology& topology, const RecordingLayout& layout, PluginLoad
   m.build_joints();
   m.build_walks();
   m.build_constraints();
+  m.build_heading_gauge();
   const std::size_t n = m.segments.size();
   m.out.segments.resize(n);
   m.out.a1_earth.assign(n, Vec3::Zero());
@@ -653,6 +703,15 @@ void Chain::initialise(const std::vector<StillPeriod>& still, double t_previous)
         clinical_joint_angles(m.out.segments[static_cast<std::size_t>(jr.proximal)].q,
                               m.out.segments[static_cast<std::size_t>(jr.distal)].q, jr.signs);
   }
+  if (!m.gauge_shift.empty()) {
+    std::vector<Quat> q0(m.segments.size());
+    std::vector<Vec3> gyr0(m.segments.size());
+    for (std::size_t s = 0; s < m.segments.size(); ++s) {
+      q0[s] = m.out.segments[s].q;
+      gyr0[s] = periods[s].gyr;
+    }
+    m.gauge.reset(q0, gyr0);
+  }
   m.guards.assign(m.segments.size(), FilterGuard{});
   for (ConstraintRuntime& c : m.constraints) {
     c.state = HingeState{};
@@ -689,6 +748,7 @@ const ChainOutput& Chain::step(const Frame& frame) {
   const auto c = static_cast<std::size_t>(d.root);
   for (const WalkStep& w : m.walks[c]) m.step_segment(w, frame, dt);
   if (!m.constraints.empty()) m.apply_constraints(dt);
+  if (!m.gauge_shift.empty()) m.apply_heading_gauge(frame, dt);
   for (std::size_t j = 0; j < m.joints.size(); ++j) {
     const JointRuntime& jr = m.joints[j];
     m.out.joint_angles[j] =

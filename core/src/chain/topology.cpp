@@ -323,6 +323,27 @@ void parse_startup(const RawValue& node, StartupSpec& startup) {
   if (const RawValue* v = find_child(node, "heading")) startup.heading = parse_heading(*v);
 }
 
+bool parse_gauge_mode(const RawValue& node) {
+  const std::string text = expect_text(node, "heading_gauge.mode");
+  if (text == "none") return false;
+  if (text == "gyro") return true;
+  fail(node, "heading_gauge.mode must be none or gyro, got '" + text + "'");
+}
+
+double parse_gauge_interval(const RawValue& node) {
+  const double v = expect_number(node, "heading_gauge.interval");
+  if (!(v >= 0.0) || v > 60.0) fail(node, "heading_gauge.interval must be 0..60 s");
+  return v;
+}
+
+void parse_heading_gauge(const RawValue& node, HeadingGaugeSpec& gauge) {
+  expect_map(node, "heading_gauge");
+  check_keys(node, {"mode", "interval"}, "heading_gauge");
+  gauge.where = node.where;
+  if (const RawValue* v = find_child(node, "mode")) gauge.gyro = parse_gauge_mode(*v);
+  if (const RawValue* v = find_child(node, "interval")) gauge.interval = parse_gauge_interval(*v);
+}
+
 void parse_switching(const RawValue& node, SwitchingSpec& switching) {
   expect_map(node, "switching");
   check_keys(node, {"policy", "params"}, "switching");
@@ -453,7 +474,7 @@ Topology parse_topology(const RawValue& root) {
   expect_map(root, "a topology file");
   check_keys(root,
              {"kinfuse_topology", "name", "description", "plugin_paths", "driver", "startup",
-              "switching", "filter_defaults", "segments", "joints", "recording"},
+              "heading_gauge", "switching", "filter_defaults", "segments", "joints", "recording"},
              "topology");
   const RawValue& version = require(root, "kinfuse_topology", "a topology file");
   if (expect_text(version, "kinfuse_topology") != "1") {
@@ -474,6 +495,9 @@ Topology parse_topology(const RawValue& root) {
   }
   if (const RawValue* v = find_child(root, "driver")) parse_driver(*v, t.driver, "driver", t.notes);
   if (const RawValue* v = find_child(root, "startup")) parse_startup(*v, t.startup);
+  if (const RawValue* v = find_child(root, "heading_gauge")) {
+    parse_heading_gauge(*v, t.heading_gauge);
+  }
   if (const RawValue* v = find_child(root, "switching")) parse_switching(*v, t.switching);
   if (const RawValue* v = find_child(root, "filter_defaults")) parse_filter_defaults(*v, t);
   const RawValue& segments = require(root, "segments", "a topology file");
@@ -643,6 +667,8 @@ std::string override_help() {
   line("filter_defaults.<filter>.KEY=VALUE", "a parameter of every segment using that filter");
   line("startup.still_seconds=S", "initial still period, s");
   line("startup.heading=per_segment|common", "start-up heading policy");
+  line("heading_gauge.mode=none|gyro", "fix the common heading to gyro integration");
+  line("heading_gauge.interval=S", "how often the gauge turns the chain back, s");
   line("joints.<joint>.angles=PRESET", preset_list());
   line("joints.<joint|*>.constraint=none|hinge|spherical", "joint constraint");
   line("joints.<joint|*>.constraint_params.KEY=V", "its parameters (docs/joint_constraints.md)");
@@ -653,10 +679,9 @@ std::string override_help() {
 void apply_override(Topology& t, const Override& o) {
   const std::string text = join_path(o.path);
   if (o.path.size() < 2) {
-    fail(o.value,
-         "override '" + text +
-             "' must be <segment>.<key>=value, switching.*, startup.*, joints.*, driver.*, "
-             "filter_defaults.*");
+    fail(o.value, "override '" + text +
+                      "' must be <segment>.<key>=value, switching.*, startup.*, heading_gauge.*, "
+                      "joints.*, driver.*, filter_defaults.*");
   }
   const std::string& head = o.path[0];
   if (head == "switching") {
@@ -693,6 +718,17 @@ void apply_override(Topology& t, const Override& o) {
     } else {
       fail(o.value, "override '" + text + "': use startup.still_seconds or startup.heading");
     }
+    return;
+  }
+  if (head == "heading_gauge") {
+    if (o.path.size() == 2 && o.path[1] == "mode") {
+      t.heading_gauge.gyro = parse_gauge_mode(o.value);
+    } else if (o.path.size() == 2 && o.path[1] == "interval") {
+      t.heading_gauge.interval = parse_gauge_interval(o.value);
+    } else {
+      fail(o.value, "override '" + text + "': use heading_gauge.mode or heading_gauge.interval");
+    }
+    t.heading_gauge.where = "--set " + text;
     return;
   }
   if (head == "joints" && o.path.size() >= 3 &&

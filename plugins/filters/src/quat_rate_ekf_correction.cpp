@@ -70,4 +70,24 @@ bool QuatRateEkf::correct_orientation(const OrientationCorrection& c) {
   return true;
 }
 
+bool QuatRateEkf::shift_heading(double psi) {
+  if (!initialised_ || !std::isfinite(psi)) return false;
+  const Vec4 r(std::cos(0.5 * psi), 0.0, std::sin(0.5 * psi), 0.0);  // exp(psi e_Y), w x y z
+  const Mat4 L = left_matrix(r);
+  x_.segment<4>(kQuat) = (L * x_.segment<4>(kQuat)).eval();
+  q_before_projection_ = (L * q_before_projection_).eval();  // N(Lq) = L N(q) L^T
+  P_core_.middleRows<4>(kQuat) = (L * P_core_.middleRows<4>(kQuat)).eval();
+  P_core_.middleCols<4>(kQuat) = (P_core_.middleCols<4>(kQuat) * L.transpose()).eval();
+  P_stale_ = true;
+  const Mat3 R = to_quat(r).toRotationMatrix();
+  if (all_finite(field_earth_)) {
+    field_earth_ = R * field_earth_;
+    field_dir_earth_ = field_earth_.normalized();
+  }
+  model_acc_mean_ = R * model_acc_mean_;
+  motion_bias_.turn_earth(r);
+  estimate_.q = to_quat(x_.segment<4>(kQuat));
+  return true;
+}
+
 }  // namespace kinfuse::filters

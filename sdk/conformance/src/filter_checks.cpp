@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "common.hpp"
+#include "kinfuse/heading_shift.hpp"
 #include "kinfuse/kinematics.hpp"
 #include "kinfuse/orientation_correction.hpp"
 #include "motion.hpp"
@@ -539,6 +540,76 @@ void check_correction_bad_refused(const Subject<Filter>& s) {
   }
 }
 
+/// A filter of the subject after 3 s of random motion with its heading-shift capability
+/// (nullptr if it has none).
+struct Shifted {
+  std::shared_ptr<Filter> filter;
+  HeadingShiftable* cap = nullptr;
+};
+
+Shifted shifted_after_motion(const Subject<Filter>& s) {
+  Corrected c = corrected_after_motion(s);
+  Shifted out;
+  out.filter = c.filter;
+  if (out.filter != nullptr) out.cap = heading_shift(*out.filter);
+  return out;
+}
+
+void check_heading_shift(const Subject<Filter>& s) {
+  Shifted c = shifted_after_motion(s);
+  if (c.cap == nullptr) GTEST_SKIP() << "no HeadingShiftable capability (optional)";
+  OrientationCorrectable* corr = orientation_correction(*c.filter);
+  const Quat before = c.filter->estimate().q;
+  const Mat3 S0 = corr != nullptr ? corr->orientation_covariance() : Mat3::Zero();
+  const double psi = 0.2;
+  ASSERT_TRUE(c.cap->shift_heading(psi)) << "a valid heading shift was refused";
+  const Quat after = c.filter->estimate().q;
+  const Vec3 v = world_rotation(before, after);
+  EXPECT_LT((v - Vec3(0.0, psi, 0.0)).norm(), 1e-9)
+      << "a heading shift of 0.2 rad turned the estimate by [" << v.transpose()
+      << "] rad (Earth frame)";
+  EXPECT_LT(std::abs(after.norm() - 1.0), 1e-9) << "|q| != 1 after a heading shift";
+  if (corr != nullptr) {
+    const Mat3 R = Eigen::AngleAxisd(psi, Vec3::UnitY()).toRotationMatrix();
+    const Mat3 S1 = corr->orientation_covariance();
+    const double scale = std::max(1e-300, S0.cwiseAbs().maxCoeff());
+    EXPECT_LT((S1 - R * S0 * R.transpose()).cwiseAbs().maxCoeff(), 1e-9 * scale)
+        << "a heading shift did not carry the orientation covariance along (no information may "
+           "be added or removed):\nbefore\n"
+        << S0 << "\nafter\n"
+        << S1;
+  }
+  ASSERT_TRUE(c.cap->shift_heading(-psi));
+  EXPECT_LT(angle_between(before, c.filter->estimate().q), 1e-9)
+      << "a shift and the opposite shift did not restore the estimate";
+}
+
+void check_heading_shift_bad_refused(const Subject<Filter>& s) {
+  Shifted c = shifted_after_motion(s);
+  if (c.cap == nullptr) GTEST_SKIP() << "no HeadingShiftable capability (optional)";
+  const Quat before = c.filter->estimate().q;
+  EXPECT_FALSE(c.cap->shift_heading(std::numeric_limits<double>::quiet_NaN()))
+      << "a NaN heading shift was accepted";
+  EXPECT_FALSE(c.cap->shift_heading(std::numeric_limits<double>::infinity()))
+      << "an infinite heading shift was accepted";
+  EXPECT_EQ(angle_between(before, c.filter->estimate().q), 0.0)
+      << "a refused heading shift changed the orientation";
+  auto fresh = make(s);
+  if (HeadingShiftable* cap = heading_shift(*fresh)) {
+    EXPECT_FALSE(cap->shift_heading(0.1)) << "a heading shift before initialise() was accepted";
+  }
+}
+
+void check_heading_shift_no_allocation(const Subject<Filter>& s) {
+  if (!internal::allocation_counting_ready()) return;
+  Shifted c = shifted_after_motion(s);
+  if (c.cap == nullptr) GTEST_SKIP() << "no HeadingShiftable capability (optional)";
+  const std::uint64_t before = internal::allocations_now();
+  for (int i = 0; i < 50; ++i) c.cap->shift_heading(i % 2 == 0 ? 0.01 : -0.01);
+  const std::uint64_t count = internal::allocations_now() - before;
+  EXPECT_EQ(count, 0u) << count << " heap allocations in 50 heading shifts (none allowed)";
+}
+
 }  // namespace
 
 void register_checks(const Subject<Filter>& subject) {
@@ -571,6 +642,10 @@ void register_checks(const Subject<Filter>& subject) {
   add("orientation_covariance_stays_psd", check_correction_covariance);
   add("no_heap_allocation_in_correction", check_correction_no_allocation);
   add("bad_corrections_refused", check_correction_bad_refused);
+  // The optional HeadingShiftable capability (SDK 1.2).
+  add("heading_shift_turns_without_information", check_heading_shift);
+  add("bad_heading_shifts_refused", check_heading_shift_bad_refused);
+  add("no_heap_allocation_in_heading_shift", check_heading_shift_no_allocation);
 }
 
 }  // namespace kinfuse::conformance

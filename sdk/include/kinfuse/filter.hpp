@@ -37,6 +37,9 @@
 // Optional capability (SDK 1.1): a filter that also derives from OrientationCorrectable
 // (orientation_correction.hpp) takes orientation pseudo-measurements from the host, e.g. the
 // heading corrections of kinematic joint constraints; its own checks are listed there.
+// Optional capability (SDK 1.2): a filter that also derives from HeadingShiftable
+// (heading_shift.hpp) lets the host turn its heading convention without information, the
+// chain's heading gauge for runs without an absolute heading; its checks are listed there.
 #pragma once
 
 #include <cstdint>

@@ -63,7 +63,9 @@ class KINFUSE_SDK_EXPORT OrientationCorrectable {
   /// The covariance of the current estimate's orientation error as an Earth-frame rotation
   /// vector (same convention as OrientationCorrection::rotation), rad^2, 3x3 symmetric PSD.
   /// A direction the filter treats as a fixed convention (no variance, e.g. the heading of a
-  /// filter without a magnetometer) has zero variance and is not moved by any correction.
+  /// filter without a magnetometer) has zero variance; a filter may end that convention when a
+  /// correction shows the host observes the direction (model_ekf restores its start-up heading
+  /// variance at the first correction: kinfuse_filters/quat_rate_ekf.hpp).
   virtual Mat3 orientation_covariance() const = 0;
 
   /// Fuses `c` as an EKF update with the filter's own covariance (Kalman gain

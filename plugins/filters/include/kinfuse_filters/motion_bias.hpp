@@ -122,6 +122,14 @@ class MotionBias {
   }
   /// The bias moved in motion since the last anchor, rad/s.
   const Vec3& offset() const { return offset_; }
+  /// The Earth frame turned by `r` (unit quaternion, HeadingShiftable): the reference and the
+  /// Earth-frame low-passes turn with it, so the next update sees no correction from the turn.
+  void turn_earth(const Vec4& r) {
+    q_ref_ = left_matrix(r) * q_ref_;
+    const Mat3 R = to_quat(r).toRotationMatrix();
+    R_lp_ = (R * R_lp_).eval();
+    c_lp_ = (R * c_lp_).eval();
+  }
 
  private:
   Vec4 q_ref_ = Vec4(1.0, 0.0, 0.0, 0.0);

@@ -78,6 +78,7 @@
 #include <vector>
 
 #include "kinfuse/filter.hpp"
+#include "kinfuse/heading_shift.hpp"
 #include "kinfuse/orientation_correction.hpp"
 #include "kinfuse/params.hpp"
 #include "kinfuse_filters/input_validity.hpp"
@@ -98,7 +99,7 @@ enum class AccelerometerModel {
 
 /// The EKF of eqs 16-26 with the accelerometer model as a run-time policy; the plugins
 /// `model_ekf` and `gravity_ekf` are this class with the two policies.
-class QuatRateEkf : public Filter, public OrientationCorrectable {
+class QuatRateEkf : public Filter, public OrientationCorrectable, public HeadingShiftable {
  public:
   static constexpr int kStates = 18;  ///< eq 16
   static constexpr int kMeas = 12;    ///< eq 18
@@ -177,6 +178,10 @@ class QuatRateEkf : public Filter, public OrientationCorrectable {
   /// is one more update of eqs 22-24 on the (w, w_dot, q) block, then the projection.
   Mat3 orientation_covariance() const override;
   bool correct_orientation(const OrientationCorrection& c) override;
+  /// HeadingShiftable (quat_rate_ekf_correction.cpp): q <- exp(psi e_Y) ⊗ q as q <- L(r) q,
+  /// so P_core's q rows and columns are multiplied by L(r) (orthogonal); B_E, the mean of the
+  /// model and the motion-bias references turn with it.
+  bool shift_heading(double psi) override;
 
   /// The state vector x (eq 16) after the last step.
   const State& state() const { return x_; }
