@@ -5,7 +5,8 @@
 // stands (hinges, feet and shanks `magnetometer: auto`), `hinge_every_step` the default with
 // the hinge corrections fused every step (`update_interval=0`, as before the decimation).
 // `mag_auto_every_segment`: the default with `magnetometer: auto` on every segment;
-// `mag_off_feet_shanks`: the default before (feet and shanks `off`, no field test).
+// `mag_off_feet_shanks`: the default before (feet and shanks `off`, no field test);
+// `mag_off_every_segment` / `mag_off_heading_gauge`: no field at all, without / with the gauge.
 // Target: constrained <= 1.5x unconstrained.
 #include "chain_step_loop.hpp"
 
@@ -37,6 +38,13 @@ const std::vector<std::string> kOffLow = {"r_foot.magnetometer=off", "l_foot.mag
                                           "r_shank.magnetometer=off", "l_shank.magnetometer=off"};
 BENCHMARK_CAPTURE(chain_step, mag_auto_every_segment, kAutoAll)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(chain_step, mag_off_feet_shanks, kOffLow)->Unit(benchmark::kMicrosecond);
+// The magnetometer-free chain (every field withheld) without and with the heading gauge
+// (configs/lower_body_7_magfree.yaml's `heading_gauge: {mode: gyro}`): the gauge's excess per
+// segment every step and the common turn every 0.1 s.
+const std::vector<std::string> kMagOff = {"*.magnetometer=off"};
+const std::vector<std::string> kGauge = {"*.magnetometer=off", "heading_gauge.mode=gyro"};
+BENCHMARK_CAPTURE(chain_step, mag_off_every_segment, kMagOff)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(chain_step, mag_off_heading_gauge, kGauge)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 
