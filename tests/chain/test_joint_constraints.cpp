@@ -63,7 +63,7 @@ struct KneeRun {
 /// an Earth field; otherwise a field is measured and withheld after start-up.
 KneeRun run_knee(const std::string& constraint, const std::string& params, double swing,
                  double flex, double seconds, double heading_error, bool field = true,
-                 const std::string& top_level = "") {
+                 const std::string& top_level = "", bool gyro_spike = false) {
   const Topology t = parse_topology(
       parse_config_text(knee_topology(constraint, params, "gravity_ekf", top_level), "knee"));
   check_topology(t);
@@ -79,6 +79,8 @@ KneeRun run_knee(const std::string& constraint, const std::string& params, doubl
     for (std::size_t k = 0; k < 2; ++k)
       frame.imus[k] =
           test::imu_sample(m, k, time, field ? Vec3(20, -40, 5) : Vec3::Constant(std::nan("")));
+    // One saturated gyroscope sample on the thigh at 30 s (the range screen withholds it).
+    if (gyro_spike && std::abs(time - 30.0) < 0.5 * kDt) frame.imus[1].gyr = Vec3(1e6, 0.0, 0.0);
   };
   const double t0 = 0.0;
   fill(t0);
@@ -179,6 +181,13 @@ TEST(JointConstraints, HeadingGaugeTurnsTheChainWithoutChangingItsRelativeOrient
   EXPECT_LT(worst, 0.01 * kDeg);
   EXPECT_LT(on.last_error, off.last_error + 0.01 * kDeg);
   EXPECT_NEAR(mean_on, 5.0, 0.1);
+  // A saturated gyroscope sample is withheld from the filter by the range screen, and so from
+  // the gauge's account: it must not turn the chain.
+  const KneeRun spike = run_knee("hinge", "", 0.4, 0.6, 60.0, 10.0 * kDeg, false, gauge, true);
+  std::printf("[gauge] with a saturated gyro sample: mean heading error %.3f deg, relative %.3f\n",
+              spike.mean_heading_error / kDeg, spike.last_error / kDeg);
+  EXPECT_NEAR(spike.mean_heading_error / kDeg, 5.0, 0.1);
+  EXPECT_LT(spike.last_error, off.last_error + 0.05 * kDeg);
 }
 
 TEST(JointConstraints, HeadingGaugeErrorsNameTheSegmentAndTheKey) {

@@ -132,7 +132,9 @@ struct Chain::Impl {
   std::vector<OrientationCorrectable*> mag_cov;  ///< per segment (auto): covariance, or nullptr
   std::vector<HeadingShiftable*> gauge_shift;    ///< per segment with heading_gauge: gyro
   HeadingGaugeState gauge;                       ///< heading_gauge.hpp
-  std::vector<std::uint8_t> mag_reference;       ///< per segment: one of the trusted (reference)
+  std::vector<Vec3> gyr_in;           ///< per segment: this step's S_omega sample after screening
+  std::vector<std::size_t> restarts;  ///< per segment: its guard's restarts the gauge has seen
+  std::vector<std::uint8_t> mag_reference;  ///< per segment: one of the trusted (reference)
   MagGateSettings mag_settings;
   MagReference mag_ref;                      ///< the trusted segments' Earth field at start-up
   std::vector<std::size_t> candidates;       ///< segment index of each root candidate
@@ -151,7 +153,7 @@ struct Chain::Impl {
   void build_mag_reference_set();
   void apply_constraints(double dt);
   void build_heading_gauge();
-  void apply_heading_gauge(const Frame& frame, double dt);
+  void apply_heading_gauge(double dt);
   void step_segment(const WalkStep& w, const Frame& frame, double dt);
   [[noreturn]] void bad_root(const RootDecision& d, double t) const;
 };
@@ -357,11 +359,15 @@ void Chain::Impl::build_heading_gauge() {
   }
 }
 
-void Chain::Impl::apply_heading_gauge(const Frame& frame, double dt) {
+void Chain::Impl::apply_heading_gauge(double dt) {
   for (std::size_t s = 0; s < segments.size(); ++s) {
-    const SegmentRuntime& rt = segments[s];
-    const Vec3 gyr = rotate(rt.q_si, frame.imus[static_cast<std::size_t>(rt.imu)].gyr);
-    gauge.add(s, out.segments[s].q, gyr, out.segments[s].omega, dt);
+    if (guards[s].reinitialisations() != restarts[s]) {
+      // A restarted filter's jump is not a correction of the chain: start its account again.
+      restarts[s] = guards[s].reinitialisations();
+      gauge.restart(s, out.segments[s].q);
+      continue;
+    }
+    gauge.add(s, out.segments[s].q, gyr_in[s], out.segments[s].omega, dt);
   }
   gauge.elapsed += dt;
   if (gauge.elapsed + 1e-9 < topology.heading_gauge.interval) return;
@@ -478,6 +484,7 @@ void Chain::Impl::step_segment(const WalkStep& w, const Frame& frame, double dt)
   out.a1_known[s] = in.a1_known ? 1 : 0;
   out.r1[s] = in.r1;
   const FilterFlags screened = guards[s].screen(in);  // out-of-range samples made missing
+  gyr_in[s] = in.gyr;
   out.segments[s] = rt.filter->step(in);  // eq 11 (a1 into the segment frame) inside the filter
   guards[s].check(*rt.filter, out.segments[s], in, screened);  // restart a diverged filter
 }
@@ -496,6 +503,7 @@ Chain::Chain(const Topology& topology, const RecordingLayout& layout, PluginLoad
   m.build_heading_gauge();
   const std::size_t n = m.segments.size();
   m.out.segments.resize(n);
+  m.gyr_in.assign(n, Vec3(kMissing, kMissing, kMissing));
   m.out.a1_earth.assign(n, Vec3::Zero());
   m.out.a1_known.assign(n, 1);
   m.out.r1.assign(n, Vec3::Zero());
@@ -711,6 +719,7 @@ void Chain::initialise(const std::vector<StillPeriod>& still, double t_previous)
       gyr0[s] = periods[s].gyr;
     }
     m.gauge.reset(q0, gyr0);
+    m.restarts.assign(m.segments.size(), 0);
   }
   m.guards.assign(m.segments.size(), FilterGuard{});
   for (ConstraintRuntime& c : m.constraints) {
@@ -748,7 +757,7 @@ const ChainOutput& Chain::step(const Frame& frame) {
   const auto c = static_cast<std::size_t>(d.root);
   for (const WalkStep& w : m.walks[c]) m.step_segment(w, frame, dt);
   if (!m.constraints.empty()) m.apply_constraints(dt);
-  if (!m.gauge_shift.empty()) m.apply_heading_gauge(frame, dt);
+  if (!m.gauge_shift.empty()) m.apply_heading_gauge(dt);
   for (std::size_t j = 0; j < m.joints.size(); ++j) {
     const JointRuntime& jr = m.joints[j];
     m.out.joint_angles[j] =

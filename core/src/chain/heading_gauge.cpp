@@ -34,6 +34,11 @@ void HeadingGaugeState::add(std::size_t s, const Quat& q_now, const Vec3& gyr, c
   gyr_last[s] = g;
 }
 
+void HeadingGaugeState::restart(std::size_t s, const Quat& q) {
+  q_last[s] = q;
+  gyr_last[s] = Vec3(kMissing, kMissing, kMissing);
+}
+
 double HeadingGaugeState::mean_excess() const {
   if (excess.empty()) return 0.0;
   double sum = 0.0;

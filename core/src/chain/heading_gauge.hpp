@@ -32,9 +32,11 @@ struct HeadingGaugeState {
   /// Sizes and starts the state at the start-up orientations and gyro means.
   void reset(const std::vector<Quat>& q0, const std::vector<Vec3>& startup_gyr);
   /// Accumulates segment s's excess of this step: q_now against q_last advanced by the mean of
-  /// the last and this (bias-free) gyroscope sample; a missing sample uses `omega` (the filter's
-  /// S_omega). No allocation.
+  /// the last and this (bias-free) gyroscope sample, the one the filter was handed (after the
+  /// range screen); a missing sample uses `omega` (the filter's S_omega). No allocation.
   void add(std::size_t s, const Quat& q_now, const Vec3& gyr, const Vec3& omega, double dt);
+  /// Segment s starts its account again at q (a filter restarted: its jump is not counted).
+  void restart(std::size_t s, const Quat& q);
   /// The mean excess over the segments, rad.
   double mean_excess() const;
   /// After every segment was turned by -m: the excesses lose m, the interval restarts.
