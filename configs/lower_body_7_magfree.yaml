@@ -43,8 +43,8 @@ filter_defaults:
 # every segment back by the mean heading the filters moved beyond their own gyroscopes'
 # integration, so the common heading drifts at the rate of gyro integration and the joint angles
 # are unchanged (docs/joint_constraints.md, "The heading gauge"). 15-min gait-lab walks, seeds
-# 1-3 and stairs: HAT drift -0.2..+0.3 deg/min (none: +1.2..+8.8), worst segment median
-# 10.6 deg (none: 67). `mode: none` restores the chain without it.
+# 1-3 and stairs: HAT drift +0.1..+0.3 deg/min (none: +1.2..+8.8), worst segment median
+# 9.5 deg (none: 67). `mode: none` restores the chain without it.
 heading_gauge:
   mode: gyro                 # none (default) | gyro: the common heading follows gyro integration
   interval: 0.1              # s: how often the chain is turned back (default 0.1)

@@ -63,7 +63,8 @@ struct KneeRun {
 /// an Earth field; otherwise a field is measured and withheld after start-up.
 KneeRun run_knee(const std::string& constraint, const std::string& params, double swing,
                  double flex, double seconds, double heading_error, bool field = true,
-                 const std::string& top_level = "", bool gyro_spike = false) {
+                 const std::string& top_level = "", bool gyro_spike = false,
+                 double bias_from_10s = 0.0) {
   const Topology t = parse_topology(
       parse_config_text(knee_topology(constraint, params, "gravity_ekf", top_level), "knee"));
   check_topology(t);
@@ -81,6 +82,9 @@ KneeRun run_knee(const std::string& constraint, const std::string& params, doubl
           test::imu_sample(m, k, time, field ? Vec3(20, -40, 5) : Vec3::Constant(std::nan("")));
     // One saturated gyroscope sample on the thigh at 30 s (the range screen withholds it).
     if (gyro_spike && std::abs(time - 30.0) < 0.5 * kDt) frame.imus[1].gyr = Vec3(1e6, 0.0, 0.0);
+    // A gyroscope bias about both IMUs' Y axes that appears after start-up (rad/s).
+    if (time >= 10.0)
+      for (std::size_t k = 0; k < 2; ++k) frame.imus[k].gyr.y() += bias_from_10s;
   };
   const double t0 = 0.0;
   fill(t0);
@@ -188,6 +192,24 @@ TEST(JointConstraints, HeadingGaugeTurnsTheChainWithoutChangingItsRelativeOrient
               spike.mean_heading_error / kDeg, spike.last_error / kDeg);
   EXPECT_NEAR(spike.mean_heading_error / kDeg, 5.0, 0.1);
   EXPECT_LT(spike.last_error, off.last_error + 0.05 * kDeg);
+}
+
+TEST(JointConstraints, HeadingGaugeReEstimatesTheGyroBiasAtRest) {
+  // Standing still for a minute; from 10 s on both gyroscopes read 0.5 deg/s more about their
+  // (vertical) Y axes than at start-up. The filters detect rest and re-estimate their bias, so
+  // their headings barely move; the gauge must do the same, not turn the chain by the start-up
+  // bias's integration (25 deg over the 50 s).
+  const std::string gauge = "heading_gauge: {mode: gyro}\n";
+  const double bias = 0.5 * kDeg;
+  const KneeRun off = run_knee("hinge", "", 0.0, 0.0, 60.0, 0.0, false, "", false, bias);
+  const KneeRun on = run_knee("hinge", "", 0.0, 0.0, 60.0, 0.0, false, gauge, false, bias);
+  const double e_on = on.mean_heading_error / kDeg, e_off = off.mean_heading_error / kDeg;
+  std::printf(
+      "[gauge] a bias appearing at rest: mean heading error at 60 s %.3f deg (no gauge "
+      "%.3f)\n",
+      e_on, e_off);
+  EXPECT_LT(std::abs(e_on), std::abs(e_off) + 0.5);
+  EXPECT_LT(std::abs(e_on), 2.0);
 }
 
 TEST(JointConstraints, HeadingGaugeErrorsNameTheSegmentAndTheKey) {

@@ -430,7 +430,7 @@ TEST_F(MagnetometerFreeWalk, HeadingGaugeHoldsTheBodyHeadingAndLeavesTheJointAng
       "worst segment orientation median: gauge %.2f, none %.2f deg; joint-angle medians differ by "
       "%.4f deg at most\n",
       seg_gauge, seg_none, diff);
-  // Measured: 0.57 / 3.04 deg (the common heading drifted 10 deg in 2 minutes without it).
+  // Measured: 0.87 / 3.04 deg (the common heading drifted 10 deg in 2 minutes without it).
   EXPECT_LT(seg_gauge, 1.5);
   EXPECT_GT(seg_none, 2.0 * seg_gauge);
   EXPECT_LT(diff, 0.01);  // a common turn: the joint angles are the chain's own

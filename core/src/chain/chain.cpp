@@ -367,7 +367,8 @@ void Chain::Impl::apply_heading_gauge(double dt) {
       gauge.restart(s, out.segments[s].q);
       continue;
     }
-    gauge.add(s, out.segments[s].q, gyr_in[s], out.segments[s].omega, dt);
+    const SegmentEstimate& e = out.segments[s];
+    gauge.add(s, e.q, gyr_in[s], e.omega, e.diagnostics.flags.has(FilterFlag::kAtRest), dt);
   }
   gauge.elapsed += dt;
   if (gauge.elapsed + 1e-9 < topology.heading_gauge.interval) return;

@@ -26,7 +26,8 @@ void HeadingGaugeState::reset(const std::vector<Quat>& q0, const std::vector<Vec
 }
 
 void HeadingGaugeState::add(std::size_t s, const Quat& q_now, const Vec3& gyr, const Vec3& omega,
-                            double dt) {
+                            bool at_rest, double dt) {
+  if (at_rest && all_finite(gyr)) bias[s] += (1.0 - std::exp(-dt / kRestBiasTau)) * (gyr - bias[s]);
   const Vec3 g = all_finite(gyr) ? Vec3(gyr - bias[s]) : omega;
   const Vec3 w = all_finite(gyr_last[s]) ? Vec3(0.5 * (g + gyr_last[s])) : g;
   excess[s] += heading_excess(q_last[s], q_now, w, dt);
