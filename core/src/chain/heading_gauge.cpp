@@ -22,7 +22,6 @@ void HeadingGaugeState::reset(const std::vector<Quat>& q0, const std::vector<Vec
   gyr_last.assign(q0.size(), Vec3(kMissing, kMissing, kMissing));
   excess.assign(q0.size(), 0.0);
   elapsed = 0.0;
-  turned = 0.0;
 }
 
 void HeadingGaugeState::add(std::size_t s, const Quat& q_now, const Vec3& gyr, const Vec3& omega,
@@ -49,7 +48,6 @@ double HeadingGaugeState::mean_excess() const {
 
 void HeadingGaugeState::turned_back(double m) {
   for (double& e : excess) e -= m;
-  turned -= m;
   elapsed = 0.0;
 }
 

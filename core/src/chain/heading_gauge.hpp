@@ -31,7 +31,6 @@ struct HeadingGaugeState {
                                ///< then re-estimated at rest
   std::vector<double> excess;  ///< accumulated excess since the last turn, rad
   double elapsed = 0.0;        ///< time since the last turn, s
-  double turned = 0.0;         ///< total common turn applied so far, rad (diagnostic)
 
   /// Sizes and starts the state at the start-up orientations and gyro means.
   void reset(const std::vector<Quat>& q0, const std::vector<Vec3>& startup_gyr);
