@@ -180,10 +180,10 @@ TEST(JointConstraints, HeadingGaugeTurnsTheChainWithoutChangingItsRelativeOrient
       "[gauge] relative error difference at most %.2e deg; mean heading error at 60 s: gauge "
       "%.3f deg, none %.3f deg (start 5)\n",
       worst / kDeg, mean_on, mean_off);
-  // A common turn changes nothing relative in exact arithmetic; the two runs' rounding differs
-  // (measured: 2.3e-3 deg at most over 60 s). One segment turned alone would show degrees.
-  EXPECT_LT(worst, 0.01 * kDeg);
-  EXPECT_LT(on.last_error, off.last_error + 0.01 * kDeg);
+  // A common turn changes nothing relative: rounding only (measured 3e-10 deg over 60 s; 2.3e-3
+  // deg while the shift left q's derivatives in the state unturned).
+  EXPECT_LT(worst, 1e-6 * kDeg);
+  EXPECT_LT(on.last_error, off.last_error + 1e-6 * kDeg);
   EXPECT_NEAR(mean_on, 5.0, 0.1);
   // A saturated gyroscope sample is withheld from the filter by the range screen, and so from
   // the gauge's account: it must not turn the chain.

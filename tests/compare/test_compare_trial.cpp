@@ -433,7 +433,7 @@ TEST_F(MagnetometerFreeWalk, HeadingGaugeHoldsTheBodyHeadingAndLeavesTheJointAng
   // Measured: 0.87 / 3.04 deg (the common heading drifted 10 deg in 2 minutes without it).
   EXPECT_LT(seg_gauge, 1.5);
   EXPECT_GT(seg_none, 2.0 * seg_gauge);
-  EXPECT_LT(diff, 0.01);  // a common turn: the joint angles are the chain's own
+  EXPECT_LT(diff, 1e-4);  // a common turn: the joint angles are the chain's own (to rounding)
 }
 
 }  // namespace

@@ -74,7 +74,11 @@ bool QuatRateEkf::shift_heading(double psi) {
   if (!initialised_ || !std::isfinite(psi)) return false;
   const Vec4 r(std::cos(0.5 * psi), 0.0, std::sin(0.5 * psi), 0.0);  // exp(psi e_Y), w x y z
   const Mat4 L = left_matrix(r);
+  // q and its derivatives (q_dot = ½ q ⊗ [0, w], q_ddot: eq 17) turn together; the predict
+  // integrates q with them.
   x_.segment<4>(kQuat) = (L * x_.segment<4>(kQuat)).eval();
+  x_.segment<4>(kQuatDot) = (L * x_.segment<4>(kQuatDot)).eval();
+  x_.segment<4>(kQuatDdot) = (L * x_.segment<4>(kQuatDdot)).eval();
   q_before_projection_ = (L * q_before_projection_).eval();  // N(Lq) = L N(q) L^T
   P_core_.middleRows<4>(kQuat) = (L * P_core_.middleRows<4>(kQuat)).eval();
   P_core_.middleCols<4>(kQuat) = (P_core_.middleCols<4>(kQuat) * L.transpose()).eval();

@@ -584,6 +584,43 @@ void check_heading_shift(const Subject<Filter>& s) {
       << "a shift and the opposite shift did not restore the estimate";
 }
 
+void check_heading_shift_commutes_with_step(const Subject<Filter>& s) {
+  // Two filters on the same motion; one is turned by psi half-way. With no Earth-frame input
+  // (no a1), every later estimate must be the other's turned by psi: a state part the shift
+  // forgot (a derivative of q, an Earth-frame mean) shows up as a difference.
+  MotionOptions o;
+  o.steps = 600;
+  o.gyr_noise = 0.01;
+  o.acc_noise = 0.05;
+  o.mag_noise = 0.1;
+  o.seed = 23;
+  const internal::Motion m = make_motion(o);
+  auto a = make(s);
+  auto b = make(s);
+  HeadingShiftable* cap = heading_shift(*b);
+  if (cap == nullptr) GTEST_SKIP() << "no HeadingShiftable capability (optional)";
+  a->initialise(still_at(m.q0));
+  b->initialise(still_at(m.q0));
+  const double psi = 0.3;
+  double worst = 0.0;
+  for (std::size_t i = 0; i < m.inputs.size(); ++i) {
+    const Quat qa = a->step(m.inputs[i]).q;
+    const Quat qb = b->step(m.inputs[i]).q;
+    if (i == m.inputs.size() / 2) {
+      ASSERT_TRUE(cap->shift_heading(psi));
+    }
+    if (i > m.inputs.size() / 2) {
+      const Vec3 v = world_rotation(qa, qb);
+      worst = std::max(worst, (v - Vec3(0.0, psi, 0.0)).norm());
+    } else if (i < m.inputs.size() / 2) {
+      worst = std::max(worst, angle_between(qa, qb));
+    }
+  }
+  EXPECT_LT(worst, 1e-6) << "after a heading shift of 0.3 rad the estimate is not the unshifted "
+                            "one turned by 0.3 rad about Earth Y: off by "
+                         << worst << " rad (a part of the state was not turned with q)";
+}
+
 void check_heading_shift_bad_refused(const Subject<Filter>& s) {
   Shifted c = shifted_after_motion(s);
   if (c.cap == nullptr) GTEST_SKIP() << "no HeadingShiftable capability (optional)";
@@ -644,6 +681,7 @@ void register_checks(const Subject<Filter>& subject) {
   add("bad_corrections_refused", check_correction_bad_refused);
   // The optional HeadingShiftable capability (SDK 1.2).
   add("heading_shift_turns_without_information", check_heading_shift);
+  add("heading_shift_commutes_with_step", check_heading_shift_commutes_with_step);
   add("bad_heading_shifts_refused", check_heading_shift_bad_refused);
   add("no_heap_allocation_in_heading_shift", check_heading_shift_no_allocation);
 }

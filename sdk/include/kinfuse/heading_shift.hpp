@@ -20,6 +20,8 @@
 // - shift_heading(psi) turns E_q about Earth Y by psi (to 1e-9 rad) and keeps it unit; with
 //   OrientationCorrectable, orientation_covariance() becomes R_Y(psi) Sigma R_Y(psi)^T (its
 //   trace and heading variance unchanged) [heading_shift_turns_without_information];
+// - stepping on after a shift gives the unshifted filter's estimates turned by psi, for inputs
+//   without an Earth-frame part (no a1) [heading_shift_commutes_with_step];
 // - a shift followed by the opposite one restores E_q; a non-finite psi, or any shift before
 //   initialise(), is refused (returns false) and changes nothing [bad_heading_shifts_refused];
 // - shift_heading() never allocates [no_heap_allocation_in_heading_shift].
