@@ -58,15 +58,38 @@ struct KneeRun {
   double mean_heading_error = 0.0;  ///< at the end: mean over both of the Earth-Y error, rad
 };
 
+/// Builds the chain of a knee topology text (layout and plugin paths as in run_knee()), for the
+/// error tests.
+void build_knee_chain(const std::string& text) {
+  Topology t = parse_topology(parse_config_text(text, "knee.yaml"));
+  check_topology(t);
+  RecordingLayout layout;
+  layout.imu_sources = {"i0", "i1"};
+  PluginLoader loader{{KINFUSE_CHAIN_TEST_PLUGIN_DIR, KINFUSE_PLUGIN_OUTPUT_DIR}};
+  Chain chain(t, layout, loader);
+}
+
+/// What a knee run does beyond the default (a field measured and withheld, nothing else).
+struct KneeExtras {
+  bool field = true;           ///< false: no magnetometer at all (NaN), no Earth field at start-up
+  std::string top_level;       ///< extra top-level topology text (e.g. a heading_gauge section)
+  bool gyro_spike = false;     ///< one saturated gyroscope sample on the thigh at 30 s
+  double bias_from_10s = 0.0;  ///< rad/s added about both IMUs' Y axes from 10 s on
+};
+
+/// No magnetometer at all, with `top_level` added to the topology.
+KneeExtras without_field(const std::string& top_level = "") {
+  KneeExtras x;
+  x.field = false;
+  x.top_level = top_level;
+  return x;
+}
+
 /// Runs the knee for `seconds`, the shank started with a heading error of `heading_error`.
-/// With `field` false the IMUs have no magnetometer at all (NaN), so the filters start without
-/// an Earth field; otherwise a field is measured and withheld after start-up.
 KneeRun run_knee(const std::string& constraint, const std::string& params, double swing,
-                 double flex, double seconds, double heading_error, bool field = true,
-                 const std::string& top_level = "", bool gyro_spike = false,
-                 double bias_from_10s = 0.0) {
+                 double flex, double seconds, double heading_error, const KneeExtras& x = {}) {
   const Topology t = parse_topology(
-      parse_config_text(knee_topology(constraint, params, "gravity_ekf", top_level), "knee"));
+      parse_config_text(knee_topology(constraint, params, "gravity_ekf", x.top_level), "knee"));
   check_topology(t);
   RecordingLayout layout;
   layout.imu_sources = {"i0", "i1"};
@@ -79,12 +102,12 @@ KneeRun run_knee(const std::string& constraint, const std::string& params, doubl
     frame.t = time;
     for (std::size_t k = 0; k < 2; ++k)
       frame.imus[k] =
-          test::imu_sample(m, k, time, field ? Vec3(20, -40, 5) : Vec3::Constant(std::nan("")));
+          test::imu_sample(m, k, time, x.field ? Vec3(20, -40, 5) : Vec3::Constant(std::nan("")));
     // One saturated gyroscope sample on the thigh at 30 s (the range screen withholds it).
-    if (gyro_spike && std::abs(time - 30.0) < 0.5 * kDt) frame.imus[1].gyr = Vec3(1e6, 0.0, 0.0);
+    if (x.gyro_spike && std::abs(time - 30.0) < 0.5 * kDt) frame.imus[1].gyr = Vec3(1e6, 0.0, 0.0);
     // A gyroscope bias about both IMUs' Y axes that appears after start-up (rad/s).
     if (time >= 10.0)
-      for (std::size_t k = 0; k < 2; ++k) frame.imus[k].gyr.y() += bias_from_10s;
+      for (std::size_t k = 0; k < 2; ++k) frame.imus[k].gyr.y() += x.bias_from_10s;
   };
   const double t0 = 0.0;
   fill(t0);
@@ -147,10 +170,11 @@ TEST(JointConstraints, FlexingHingeRemovesARelativeHeadingErrorWithoutAnyField) 
   // No magnetometer at all: each filter's heading starts as a gauge (no variance along it), so
   // before the hinge's first correction ended the gauge the correction had nothing to move and
   // the 10 deg stayed. Now it must come down as with a field withheld.
-  const KneeRun floor = run_knee("none", "", 0.4, 0.6, 60.0, 0.0, false);
-  const KneeRun free = run_knee("none", "", 0.4, 0.6, 60.0, 10.0 * kDeg, false);
-  const KneeRun hinge = run_knee("hinge", "", 0.4, 0.6, 60.0, 10.0 * kDeg, false);
-  const KneeRun withheld = run_knee("hinge", "", 0.4, 0.6, 60.0, 10.0 * kDeg, true);
+  const KneeExtras no_field = without_field();
+  const KneeRun floor = run_knee("none", "", 0.4, 0.6, 60.0, 0.0, no_field);
+  const KneeRun free = run_knee("none", "", 0.4, 0.6, 60.0, 10.0 * kDeg, no_field);
+  const KneeRun hinge = run_knee("hinge", "", 0.4, 0.6, 60.0, 10.0 * kDeg, no_field);
+  const KneeRun withheld = run_knee("hinge", "", 0.4, 0.6, 60.0, 10.0 * kDeg);
   std::printf(
       "[hinge, no field] relative error after 5 s / 60 s: %.3f / %.3f deg (field withheld "
       "%.3f / %.3f, no constraint %.3f, floor %.3f deg)\n",
@@ -168,8 +192,8 @@ TEST(JointConstraints, HeadingGaugeTurnsTheChainWithoutChangingItsRelativeOrient
   // the hinge takes out the relative 10 deg as without the gauge (whose hinge split moves the
   // mean: 4.62 deg measured).
   const std::string gauge = "heading_gauge: {mode: gyro}\n";
-  const KneeRun off = run_knee("hinge", "", 0.4, 0.6, 60.0, 10.0 * kDeg, false);
-  const KneeRun on = run_knee("hinge", "", 0.4, 0.6, 60.0, 10.0 * kDeg, false, gauge);
+  const KneeRun off = run_knee("hinge", "", 0.4, 0.6, 60.0, 10.0 * kDeg, without_field());
+  const KneeRun on = run_knee("hinge", "", 0.4, 0.6, 60.0, 10.0 * kDeg, without_field(gauge));
   ASSERT_EQ(off.relative.size(), on.relative.size());
   double worst = 0.0;
   for (std::size_t i = 0; i < on.relative.size(); ++i)
@@ -187,7 +211,9 @@ TEST(JointConstraints, HeadingGaugeTurnsTheChainWithoutChangingItsRelativeOrient
   EXPECT_NEAR(mean_on, 5.0, 0.1);
   // A saturated gyroscope sample is withheld from the filter by the range screen, and so from
   // the gauge's account: it must not turn the chain.
-  const KneeRun spike = run_knee("hinge", "", 0.4, 0.6, 60.0, 10.0 * kDeg, false, gauge, true);
+  KneeExtras with_spike = without_field(gauge);
+  with_spike.gyro_spike = true;
+  const KneeRun spike = run_knee("hinge", "", 0.4, 0.6, 60.0, 10.0 * kDeg, with_spike);
   std::printf("[gauge] with a saturated gyro sample: mean heading error %.3f deg, relative %.3f\n",
               spike.mean_heading_error / kDeg, spike.last_error / kDeg);
   EXPECT_NEAR(spike.mean_heading_error / kDeg, 5.0, 0.1);
@@ -201,8 +227,10 @@ TEST(JointConstraints, HeadingGaugeReEstimatesTheGyroBiasAtRest) {
   // bias's integration (25 deg over the 50 s).
   const std::string gauge = "heading_gauge: {mode: gyro}\n";
   const double bias = 0.5 * kDeg;
-  const KneeRun off = run_knee("hinge", "", 0.0, 0.0, 60.0, 0.0, false, "", false, bias);
-  const KneeRun on = run_knee("hinge", "", 0.0, 0.0, 60.0, 0.0, false, gauge, false, bias);
+  KneeExtras none = without_field(), gauged = without_field(gauge);
+  none.bias_from_10s = gauged.bias_from_10s = bias;
+  const KneeRun off = run_knee("hinge", "", 0.0, 0.0, 60.0, 0.0, none);
+  const KneeRun on = run_knee("hinge", "", 0.0, 0.0, 60.0, 0.0, gauged);
   const double e_on = on.mean_heading_error / kDeg, e_off = off.mean_heading_error / kDeg;
   std::printf(
       "[gauge] a bias appearing at rest: mean heading error at 60 s %.3f deg (no gauge "
@@ -213,24 +241,16 @@ TEST(JointConstraints, HeadingGaugeReEstimatesTheGyroBiasAtRest) {
 }
 
 TEST(JointConstraints, HeadingGaugeErrorsNameTheSegmentAndTheKey) {
-  auto build = [](const std::string& text) {
-    Topology t = parse_topology(parse_config_text(text, "knee.yaml"));
-    check_topology(t);
-    RecordingLayout layout;
-    layout.imu_sources = {"i0", "i1"};
-    PluginLoader loader{{KINFUSE_CHAIN_TEST_PLUGIN_DIR, KINFUSE_PLUGIN_OUTPUT_DIR}};
-    Chain chain(t, layout, loader);
-  };
-  auto message = [&](const std::string& text) -> std::string {
+  auto message = [](const std::string& text) -> std::string {
     try {
-      build(text);
+      build_knee_chain(text);
     } catch (const Error& e) {
       return e.what();
     }
     return "";
   };
   const std::string gauge = "heading_gauge: {mode: gyro}\n";
-  EXPECT_NO_THROW(build(knee_topology("hinge", "", "gravity_ekf", gauge)));
+  EXPECT_NO_THROW(build_knee_chain(knee_topology("hinge", "", "gravity_ekf", gauge)));
   // A filter without the capability (test_oracle): named with its segment.
   std::string m = message(knee_topology("hinge", "", "test_oracle", gauge));
   EXPECT_NE(m.find("segment 's0'"), std::string::npos) << m;
@@ -322,23 +342,15 @@ TEST(JointConstraints, WrongAxisDegradesGracefullyAndIsFlagged) {
 }
 
 TEST(JointConstraints, ConstraintErrorsNameTheJoint) {
-  auto build = [](const std::string& text) {
-    Topology t = parse_topology(parse_config_text(text, "knee.yaml"));
-    check_topology(t);
-    RecordingLayout layout;
-    layout.imu_sources = {"i0", "i1"};
-    PluginLoader loader{{KINFUSE_CHAIN_TEST_PLUGIN_DIR, KINFUSE_PLUGIN_OUTPUT_DIR}};
-    Chain chain(t, layout, loader);
-  };
   try {
-    build(knee_topology("elbow", ""));
+    build_knee_chain(knee_topology("elbow", ""));
     FAIL() << "an unknown constraint was accepted";
   } catch (const DataError& e) {
     EXPECT_NE(std::string(e.what()).find("joint 'J1'"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("none, hinge or spherical"), std::string::npos);
   }
   try {
-    build(knee_topology("hinge", "axis_proximl: [0, 0, 1]"));
+    build_knee_chain(knee_topology("hinge", "axis_proximl: [0, 0, 1]"));
     FAIL() << "an unknown constraint parameter was accepted";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("J1"), std::string::npos) << e.what();
@@ -346,10 +358,10 @@ TEST(JointConstraints, ConstraintErrorsNameTheJoint) {
   }
   // Between two filters without the correction capability a hinge corrects nothing and only
   // reports (so `*.filter=gyro_integration` still runs a constrained topology).
-  EXPECT_NO_THROW(build(knee_topology("hinge", "", "test_oracle")));
+  EXPECT_NO_THROW(build_knee_chain(knee_topology("hinge", "", "test_oracle")));
   std::string bad_mag = knee_topology("none", "");
   bad_mag.replace(bad_mag.find("magnetometer: off"), 17, "magnetometer: of");
-  EXPECT_THROW(build(bad_mag), DataError);
+  EXPECT_THROW(build_knee_chain(bad_mag), DataError);
 }
 
 TEST(JointConstraints, OverridesSetTheConstraintOfOneOrEveryJoint) {

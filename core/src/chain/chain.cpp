@@ -9,6 +9,7 @@
 #include "heading_gauge.hpp"
 #include "joint_constraint.hpp"
 #include "kinfuse/errors.hpp"
+#include "kinfuse/heading_shift.hpp"
 #include "kinfuse/kinematics.hpp"
 #include "mag_gate.hpp"
 

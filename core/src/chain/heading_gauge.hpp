@@ -11,7 +11,6 @@
 
 #include <vector>
 
-#include "kinfuse/heading_shift.hpp"
 #include "kinfuse/types.hpp"
 
 namespace kinfuse::core {
@@ -26,7 +25,7 @@ inline constexpr double kRestBiasTau = 2.0;
 /// The running state of the gauge, one entry per segment.
 struct HeadingGaugeState {
   std::vector<Quat> q_last;    ///< E_q after the last step (after constraints and shifts)
-  std::vector<Vec3> gyr_last;  ///< S_omega sample of the last step minus the start-up bias
+  std::vector<Vec3> gyr_last;  ///< S_omega sample of the last step minus the bias
   std::vector<Vec3> bias;      ///< gyroscope bias, segment frame: the start-up mean (0 if none),
                                ///< then re-estimated at rest
   std::vector<double> excess;  ///< accumulated excess since the last turn, rad
