@@ -219,6 +219,46 @@ TEST(SimWalker, NoiselessReferenceJointAnglesReproduceTheNormativeCurves) {
   EXPECT_LT(s, 1.2);
 }
 
+// gait_hip_rotation_rad: a subject who walks with the hips turned in or out compared with their
+// upright stance. The walking mean of both hips' rotation moves by the offset (the drive's own
+// cycle mean is 0.0 deg), the stance stays at 0, and nothing else of the joint angles moves.
+TEST(SimWalker, GaitHipRotationOffsetMovesTheWalkingMeanOfBothHipsAndNotTheStance) {
+  const auto walk_means = [](double offset_rad, std::vector<double>* still) {
+    WalkConfig c = exact_config(20.0);
+    c.gait_hip_rotation_rad = offset_rad;
+    Walker w(c);
+    Frame f;
+    f.resize_for(w.layout());
+    std::vector<double> sum(3 * kJointCount, 0.0);
+    std::size_t n = 0;
+    while (w.next(f)) {
+      if (w.truth().alpha <= 0.0) {
+        for (int j = 0; j < 3 * kJointCount; ++j) (*still)[j] = f.reference_scalars[j] * kDeg;
+        continue;
+      }
+      if (w.truth().alpha < 1.0) continue;
+      for (int j = 0; j < 3 * kJointCount; ++j) sum[j] += f.reference_scalars[j] * kDeg;
+      ++n;
+    }
+    for (double& v : sum) v /= static_cast<double>(n);
+    return sum;
+  };
+  std::vector<double> still0(3 * kJointCount), still5(3 * kJointCount);
+  const std::vector<double> m0 = walk_means(0.0, &still0);
+  const std::vector<double> m5 = walk_means(5.0 / kDeg, &still5);
+  for (int j = 0; j < kJointCount; ++j) {
+    for (int a = 0; a < 3; ++a) {
+      const int i = 3 * j + a;
+      EXPECT_NEAR(still5[i], 0.0, 1e-9) << "joint " << j << " axis " << a;
+      const bool hip_rotation = a == 2 && (j == kRHip || j == kLHip);
+      // Whole cycles are not exactly whole in 20 s: the means agree to a few hundredths.
+      EXPECT_NEAR(m5[i] - m0[i], hip_rotation ? 5.0 : 0.0, hip_rotation ? 0.1 : 0.3)
+          << "joint " << j << " axis " << a;
+    }
+  }
+  EXPECT_NEAR(m0[3 * kRHip + 2], 0.0, 0.5);
+}
+
 TEST(SimWalker, InsolesGiveSixtyFortyStanceSwingAndTwoDoubleSupportsPerCycle) {
   WalkConfig c = exact_config(60.0);
   Walker w(c);

@@ -46,6 +46,7 @@ WalkConfig config_from(const Params& p) {
   c.soft_tissue = p.get_double("soft_tissue");
   c.sta_joint = p.get_double("sta_joint");
   c.sta_wobble = p.get_double("sta_wobble");
+  c.gait_hip_rotation_rad = p.get_double("gait_hip_rotation_deg") * kDeg;
   c.exact_description = p.get_bool("exact_description");
   c.reference_imu = p.get_bool("reference_imu");
   c.saturate = p.get_bool("saturate");
@@ -121,6 +122,9 @@ class SimulatedWalk final : public SensorDriver {
     s.push_back(param_double("sta_wobble", 1.0, "1", 0.0, 5.0,
                              "diagnosis: scale of the heel-strike wobble part (times "
                              "soft_tissue; 0 = joint-driven only)"));
+    s.push_back(param_double("gait_hip_rotation_deg", 0.0, "deg", -30.0, 30.0,
+                             "mean hip internal rotation while walking relative to the upright "
+                             "stance, both sides (+ toed in, - toed out); 0: the drive's own"));
     s.push_back(param_bool("exact_description", false,
                            "true: the description holds the true q_SI and lever arms; false: "
                            "the nominal ones (identity q_SI, anthropometric lever arms)"));

@@ -349,7 +349,9 @@ void Walker::body_kinematics(const Jet& phase, const Jet& alpha, const PhaseValu
   auto angle = [&](int channel, const Jet& ph) {
     const double m = drive_.mean(channel);
     const Jet dev = drive_.eval(channel, ph.v).along(ph) + (-m);
-    return alpha * (Jet::constant(m) + amp_scale_ * (amp * dev));
+    const double offset =
+        channel == kHipRotation || channel == kHipRotationL ? cfg_.gait_hip_rotation_rad : 0.0;
+    return alpha * (Jet::constant(m + offset) + amp_scale_ * (amp * dev));
   };
   const Jet tilt = angle(kPelvisTilt, phase), list = angle(kPelvisList, phase),
             rot = angle(kPelvisRotation, phase);

@@ -99,6 +99,10 @@ struct WalkConfig {
   /// 0 leaves that part out): the joint-driven part and the wobble after heel strike.
   double sta_joint = 1.0;
   double sta_wobble = 1.0;
+  /// Mean hip internal rotation while walking relative to the upright stance (both sides, rad;
+  /// 0: the drive's own, whose cycle mean is 0.0 deg): a subject who walks toed in (+) or out
+  /// (-) compared with how they stand, which no calibration from the stance can know.
+  double gait_hip_rotation_rad = 0.0;
   /// true: the description holds the true q_SI and lever arms; false (default): the nominal
   /// ones a user would write (identity q_SI, the anthropometric IMU places).
   bool exact_description = false;
