@@ -53,3 +53,12 @@ run_cmd(2 ${KINFUSE} calibrate --config ${SOURCE}/configs/lower_body_7.yaml
 if(EXISTS ${WORK}/cal/neg.yaml OR NOT last_out MATCHES "--hip-heading-window-s must be >= 0")
   message(FATAL_ERROR "a negative --hip-heading-window-s was not refused by name")
 endif()
+# --lever-arms: an unknown place is a usage error naming the option; effective is accepted.
+run_cmd(2 ${KINFUSE} calibrate --config ${SOURCE}/configs/lower_body_7.yaml
+        --recording ${WORK}/walk.csv --out ${WORK}/cal/bad_place.yaml --lever-arms anatomical)
+if(EXISTS ${WORK}/cal/bad_place.yaml OR NOT last_out MATCHES "--lever-arms must be geometric or")
+  message(FATAL_ERROR "an unknown --lever-arms was not refused by name")
+endif()
+run_cmd(0 ${KINFUSE} calibrate --config ${SOURCE}/configs/lower_body_7.yaml
+        --recording ${WORK}/walk.csv --out ${WORK}/cal/effective.yaml --lever-arms effective
+        --quiet)

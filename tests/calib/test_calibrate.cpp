@@ -211,22 +211,37 @@ TEST(Calibrate, WithSoftTissueInAGaitLabFieldEveryLegSegmentKeepsItsHingeHeading
 // Soft-tissue artefacts (docs/simulator.md: the IMU moves on the bone with the joint angles by
 // the published sizes, plus a damped wobble after each heel strike). What holds (docs/
 // calibration.md, "With soft-tissue artefacts"): the inclination from the artefact-free still
-// start; the lever arms are kept as EFFECTIVE lever arms, named so, because the joint
-// accelerations left after the fit disagree by far more than a rigidly mounted IMU allows (the
-// artefact biases the place by several cm: measured 1-12 cm from the true mean place, within
-// the 10 cm guard from the nominal one, which refuses the rest by name). A skin rotation that
-// follows the knee angle tilts the functional (hinge) axes by up to 10 deg, so a segment whose
-// mounting the lever-arm fit finds not rigid takes its heading from the artefact-free standing
-// field instead (homogeneous here): q_SI within 4 deg, issue #11's bar (measured up to 3.6, a
-// shank; 4.2 before the hinge fit's several starts), against 10.2 deg from the hinge axes.
+// start. A skin rotation that follows the knee angle tilts the functional (hinge) axes by up to
+// 10 deg, so a segment whose mounting the lever-arm fit finds not rigid takes its heading from
+// the artefact-free standing field instead (homogeneous here): q_SI within 4 deg, issue #11's
+// bar (measured up to 3.6, a shank; 4.2 before the hinge fit's several starts), against 10.2 deg
+// from the hinge axes. The lever arms: the joint accelerations left after the fit disagree by
+// far more than a rigidly mounted IMU allows, and the artefact biases the fit by several cm
+// (measured 1-11 cm from the true mean place, mostly along the hinge axes); weighting each
+// direction of the fit by that uncertainty against the nominal place's 5 cm gives the
+// GEOMETRIC place within 4 cm, issue #11's bar (measured 1.2-3.5 cm, seeds 1-3 and 5).
+// `effective` keeps the fit, named so.
 TEST(
     Calibrate,
-    WithSoftTissueArtefactsInclinationHoldsLeverArmsAreEffectiveAndHeadingsComeFromTheStandingFieldWithin4Deg) {
+    WithSoftTissueArtefactsInclinationHoldsLeverArmsWithin4cmAndHeadingsComeFromTheStandingFieldWithin4Deg) {
+  double worst_geometric = 0.0, worst_effective = 0.0;
   for (std::uint64_t seed : {1, 2, 3}) {
     sim::Walker w(walk(2.0, 10.0, 0.03, 1.0, seed));
     const auto in = make_input(w);
     const auto r = core::calib::calibrate(in);
-    int effective = 0;
+    core::calib::CalibrationOptions effective_opt;
+    effective_opt.lever_arm_place = core::calib::LeverArmPlace::kEffective;
+    const auto eff = core::calib::calibrate(in, effective_opt);
+    // The farthest joint point of segment s from the truth, over the points the fit placed.
+    const auto point_error = [&](const core::calib::CalibrationResult& c, std::size_t s,
+                                 const sim::Mounting& m) {
+      double dp = 0.0;
+      for (int i = 0; i < m.point_count; ++i)
+        for (const auto& [pn, v] : c.segments[s].points)
+          if (pn == sim::joint_name(m.joints[i])) dp = std::max(dp, (v - m.points[i]).norm());
+      return dp;
+    };
+    int placed = 0;
     for (std::size_t s = 0; s < in.topology.segments.size(); ++s) {
       const std::string& name = in.topology.segments[s].name;
       const sim::Mounting& m = w.mounting(sim_segment(name));
@@ -249,21 +264,30 @@ TEST(
         EXPECT_FALSE(lev->estimated);
         continue;
       }
+      const double dp = point_error(r, s, m);
+      EXPECT_LT(dp, 0.04) << name << " seed " << seed;  // estimated, or the nominal kept
+      worst_geometric = std::max(worst_geometric, dp);
       if (!lev->estimated) {  // only the geometry guard may refuse them
         EXPECT_NE(lev->method.find("from its nominal place"), std::string::npos) << lev->method;
         continue;
       }
-      ++effective;
-      EXPECT_NE(lev->method.find("EFFECTIVE lever arms"), std::string::npos) << lev->method;
+      ++placed;
+      EXPECT_NE(lev->method.find("GEOMETRIC place"), std::string::npos) << lev->method;
       EXPECT_NE(lev->method.find("soft tissue"), std::string::npos) << lev->method;
-      double dp = 0.0;
-      for (int i = 0; i < m.point_count; ++i)
-        for (const auto& [pn, v] : r.segments[s].points)
-          if (pn == sim::joint_name(m.joints[i])) dp = std::max(dp, (v - m.points[i]).norm());
-      EXPECT_LT(dp, 0.13) << name << " seed " << seed;
+      const auto* lev_eff = report(eff, name, "lever_arms");
+      ASSERT_NE(lev_eff, nullptr);
+      if (lev_eff->estimated) {
+        EXPECT_NE(lev_eff->method.find("EFFECTIVE lever arms"), std::string::npos)
+            << lev_eff->method;
+        worst_effective = std::max(worst_effective, point_error(eff, s, m));
+      }
+      // The same q_SI either way: the place is chosen after the headings.
+      EXPECT_LT(kDeg * eff.segments[s].q_si.angularDistance(r.segments[s].q_si), 1e-9) << name;
     }
-    EXPECT_GE(effective, 5) << "seed " << seed;
+    EXPECT_GE(placed, 5) << "seed " << seed;
   }
+  EXPECT_GT(worst_effective, 0.08);  // measured 11.3 cm (seed 3, left shank, along its axis)
+  EXPECT_LT(worst_geometric, 0.04);
 }
 
 TEST(Calibrate, WithoutStillStartInclinationIsRefusedByNameAndNominalKept) {

@@ -45,6 +45,7 @@ int cmd_calibrate(int argc, char** argv) {
   std::string config, recording, description, out;
   std::vector<std::string> plugin_paths;
   std::string stance_heading = "nonrigid";
+  std::string lever_arms = "geometric";
   bool body_from_all = false;
   bool quiet = false;
   po::options_description opts("options");
@@ -67,6 +68,11 @@ int cmd_calibrate(int argc, char** argv) {
       "heading of a hinge-calibrated segment from the standing magnetic field (where it is the "
       "HAT's): nonrigid (default: where the joint accelerations show soft tissue), always, "
       "never (hinge axes only)")(
+      "lever-arms", po::value(&lever_arms)->value_name("PLACE"),
+      "where joint accelerations disagree beyond a rigid mounting (soft tissue): geometric "
+      "(default: the fit weighted against the nominal place by its uncertainty, per "
+      "direction) or effective (the fit: the place that makes the joint accelerations agree "
+      "best)")(
       "field-norm-tol", po::value(&opt.field_norm_tol)->value_name("F"),
       "a segment's standing field counts as the HAT's if its norm is within this fraction of "
       "the HAT's (default 0.03) and its dip within --field-dip-tol-deg")(
@@ -102,6 +108,13 @@ int cmd_calibrate(int argc, char** argv) {
   else if (stance_heading != "nonrigid") {
     std::cerr << "kinfuse calibrate: --stance-heading must be nonrigid, always or never (got '"
               << stance_heading << "')\n";
+    return 2;
+  }
+  if (lever_arms == "effective")
+    opt.lever_arm_place = core::calib::LeverArmPlace::kEffective;
+  else if (lever_arms != "geometric") {
+    std::cerr << "kinfuse calibrate: --lever-arms must be geometric or effective (got '"
+              << lever_arms << "')\n";
     return 2;
   }
   if (!(opt.field_norm_tol >= 0.0) || !(opt.field_dip_tol_deg >= 0.0)) {

@@ -79,6 +79,16 @@ enum class StanceHeading {
   kAlways,    ///< the standing field wherever the field is the HAT's
 };
 
+/// Which IMU place the lever arms report when the joint accelerations disagree.
+enum class LeverArmPlace {
+  kGeometric,  ///< the fit combined, per direction, with the nominal place's prior, each weighted
+               ///< by its uncertainty (the fit's: the mismatch left over / the excitation in that
+               ///< direction): where soft tissue leaves the fit uncertain, the nominal place
+               ///< holds (the IMU's geometric place, within a few cm)
+  kEffective,  ///< the fit itself: the place that makes the joint accelerations agree best,
+               ///< several cm from the geometric place under soft tissue
+};
+
 /// Thresholds of the method (SI units).
 struct CalibrationOptions {
   double still_gyr = 0.12;            ///< rad/s: |w - mean| below this on every IMU while still
@@ -100,18 +110,19 @@ struct CalibrationOptions {
                                             ///< excitation, i.e. the IMU displacement that
                                             ///< mismatch amounts to; above this the data are
                                             ///< not those of a rigidly mounted IMU (soft
-                                            ///< tissue): the fit is kept as EFFECTIVE lever arms
-                                            ///< (the ones that make the joint accelerations of
-                                            ///< eqs 1-2 agree best, not the IMU's geometric
-                                            ///< place) and the report says so
+                                            ///< tissue), and the report says so (see
+                                            ///< lever_arm_place for the place reported)
   double max_lever_inconsistency = 1.0;     ///< m: the same mismatch above which the lever arms are
                                             ///< refused (nothing consistent left to fit)
-  double lowpass_s = 0.08;   ///< width of the centred box filter (applied twice) on the angular
-                             ///< rates of the hinge fits, s (0: none). The lever-arm fit uses the
-                             ///< raw signals: filtering vectors in two frames that rotate against
-                             ///< each other would bias it.
-  bool heading_pca = false;  ///< true: a hinge segment's Z is the principal axis of its own
-                             ///< angular rate (normal to Y) instead of the hinge fit
+  LeverArmPlace lever_arm_place = LeverArmPlace::kGeometric;  ///< the place reported
+  double lever_prior_sd = 0.05;  ///< m: sd of the nominal IMU place (per axis): the fit's prior,
+                                 ///< and the nominal's weight in the geometric place
+  double lowpass_s = 0.08;       ///< width of the centred box filter (applied twice) on the angular
+                            ///< rates of the hinge fits, s (0: none). The lever-arm fit uses the
+                            ///< raw signals: filtering vectors in two frames that rotate against
+                            ///< each other would bias it.
+  bool heading_pca = false;        ///< true: a hinge segment's Z is the principal axis of its own
+                                   ///< angular rate (normal to Y) instead of the hinge fit
   double field_norm_tol = 0.03;    ///< a segment's standing field is the HAT's (usable for
                                    ///< headings) if its norm is within this fraction of the
                                    ///< HAT's and its dip within field_dip_tol_deg

@@ -186,6 +186,29 @@ std::vector<Vec3> smooth(const std::vector<Vec3>& x, const std::vector<char>& va
   return a;
 }
 
+/// The lever-arm fit's displacement `d` of one IMU combined with its nominal place (displacement
+/// 0, sd `prior_sd` per axis), direction by direction in the eigenbasis of the segment's block
+/// `H` of the fit's information (sum over `n` samples): the fit's sd along eigenvector k is the
+/// rms mismatch left after the fit over the excitation sqrt(lambda_k / n). The samples are not
+/// independent under a mismatch that repeats with the gait (soft tissue), so the fit's own
+/// information, which counts every sample, would trust it far too much; this is the scale a
+/// systematic mismatch biases the place by. Each direction keeps prior_sd^2 / (prior_sd^2 +
+/// sd_k^2) of the fit: all of it where the fit is well determined (rigid mounting, measured
+/// within 3 mm of the fit), the nominal where soft tissue leaves it undetermined.
+Vec3 geometric_place(const Vec3& d, const Eigen::Matrix3d& H, std::size_t n, double mismatch,
+                     double prior_sd) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(H);
+  Vec3 out = Vec3::Zero();
+  for (int k = 0; k < 3; ++k) {
+    const double lambda = std::max(0.0, es.eigenvalues()(k)) / static_cast<double>(n);
+    if (!(lambda > 0.0)) continue;
+    const double sd2 = mismatch * mismatch / lambda;
+    const Vec3 u = es.eigenvectors().col(k);
+    out += prior_sd * prior_sd / (prior_sd * prior_sd + sd2) * u * u.dot(d);
+  }
+  return out;
+}
+
 enum class JointKind { kHinge, kBall, kUnknown };
 
 JointKind joint_kind(AnglePreset p) {
@@ -735,7 +758,7 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
       if (ok) lever_use.push_back(i);
     }
   }
-  const double sigma_e = 0.5, sigma_p = 0.05;  // m/s^2 residual scale, m prior scale
+  const double sigma_e = 0.5, sigma_p = opt.lever_prior_sd;  // m/s^2 residual, m prior scale
   // The prior of each displacement: weight and centre (5 cm towards the nominal place; a place
   // found otherwise, the HAT's from the centre-acceleration vectors below, is held to 5 mm).
   Eigen::VectorXd prior_w = Eigen::VectorXd::Constant(P, sigma_e * sigma_e / (sigma_p * sigma_p));
@@ -1230,43 +1253,58 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
         << " m (sd, weakest direction), " << opt.max_lever_sd << " m needed; nominal kept";
       lev.method = m.str();
       lev.excitation = excitation;
-    } else if (d.norm() > opt.max_lever_shift) {
+    } else {
+      const bool rigid =
+          !(excitation > 0.0 && seg_res[s] / excitation > opt.rigid_lever_inconsistency);
+      const bool geometric = opt.lever_arm_place == LeverArmPlace::kGeometric;
+      const Vec3 placed =
+          geometric ? geometric_place(d, Hs, lever_use.size(), seg_res[s], sigma_p) : d;
       std::ostringstream m;
       m.precision(3);
-      m << "refused: the fit puts the IMU " << d.norm() << " m from its nominal place (more than "
-        << opt.max_lever_shift << " m: data inconsistent with the nominal geometry); nominal kept";
-      lev.method = m.str();
-      lev.excitation = excitation;
-    } else {
+      if (d.norm() > opt.max_lever_shift) {  // the fit itself: the data against the geometry
+        m << "refused: the fit puts the IMU " << d.norm() << " m from its nominal place (more than "
+          << opt.max_lever_shift
+          << " m: data inconsistent with the nominal geometry); nominal kept";
+        lev.method = m.str();
+        lev.excitation = excitation;
+        res.reports.push_back(lev);
+        continue;
+      }
       lev.estimated = true;
-      lev.method =
-          "joint-centre accelerations of both segments agree (Seel 2012), Gauss-Newton "
-          "over all joints, IMU displacement from its nominal place";
-      if (excitation > 0.0 && seg_res[s] / excitation > opt.rigid_lever_inconsistency) {
+      if (rigid) {
+        m << "joint-centre accelerations of both segments agree (Seel 2012), Gauss-Newton over "
+             "all joints, IMU displacement from its nominal place";
+      } else {
         // Random errors average out over the samples (max_lever_sd above); a mismatch that
         // repeats with the gait (soft tissue moving the IMU on the bone) does not, and biases
-        // the place by up to the displacement it amounts to. The biased fit is still what makes
-        // the joint accelerations of eqs 1-2 agree best, which is all the filters use the lever
-        // arms for: measured better for the chain than the nominal place, whether the nominal
-        // place is 3 cm off or exact (docs/calibration.md).
-        std::ostringstream m;
-        m.precision(3);
-        m << "EFFECTIVE lever arms: the joint accelerations do not agree as for a rigidly "
-             "mounted IMU (rms mismatch "
+        // the fit by up to the displacement it amounts to.
+        m << "IMU displacement from its nominal place by the joint-centre accelerations of both "
+             "segments (Seel 2012, Gauss-Newton over all joints), which do not agree as for a "
+             "rigidly mounted IMU (rms mismatch "
           << seg_res[s] << " m/s^2 after the fit, as much as moving the IMU "
           << seg_res[s] / excitation << " m in its weakest direction; above "
-          << opt.rigid_lever_inconsistency
-          << " m: soft tissue or a loose strap), so the fitted place is the one that makes the "
-             "joint accelerations agree best, not the IMU's geometric place (off by several cm)";
-        lev.method = m.str();
+          << opt.rigid_lever_inconsistency << " m: soft tissue or a loose strap), ";
+        if (geometric) {
+          m << "so each direction of the fit (" << d.norm()
+            << " m from the nominal place) is weighted by that uncertainty against the "
+               "nominal place's (sd "
+            << sigma_p << " m): GEOMETRIC place " << placed.norm()
+            << " m from the nominal (`--lever-arms effective` keeps the fit)";
+        } else {
+          // The biased fit is still what makes the joint accelerations of eqs 1-2 agree best,
+          // which is all the filters use the lever arms for (docs/calibration.md).
+          m << "EFFECTIVE lever arms: the fitted place is the one that makes the joint "
+               "accelerations agree best, not the IMU's geometric place (off by several cm)";
+        }
       }
-      lev.change = d.norm();
+      lev.method = m.str();
+      lev.change = placed.norm();
       lev.residual = seg_res[s];
       lev.excitation = excitation;
       lev.condition = lmax > 0.0 ? std::sqrt(lmin / lmax) : 0.0;
       NominalSegment& out = res.segments[s];
-      for (auto& [pname, v] : out.points) v -= d;
-      if (std::isfinite(out.imu_height)) out.imu_height += d.y();
+      for (auto& [pname, v] : out.points) v -= placed;
+      if (std::isfinite(out.imu_height)) out.imu_height += placed.y();
     }
     res.reports.push_back(lev);
   }
