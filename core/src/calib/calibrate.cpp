@@ -187,17 +187,16 @@ std::vector<Vec3> smooth(const std::vector<Vec3>& x, const std::vector<char>& va
 }
 
 /// The lever-arm fit's displacement `d` of one IMU combined with its nominal place (displacement
-/// 0, sd `prior_sd` per axis), direction by direction in the eigenbasis of the segment's block
-/// `H` of the fit's information (sum over `n` samples): the fit's sd along eigenvector k is the
+/// 0, sd `prior_sd` per axis), direction by direction in the eigenbasis `es` of the segment's
+/// block of the fit's information (sum over `n` samples): the fit's sd along eigenvector k is the
 /// rms mismatch left after the fit over the excitation sqrt(lambda_k / n). The samples are not
 /// independent under a mismatch that repeats with the gait (soft tissue), so the fit's own
 /// information, which counts every sample, would trust it far too much; this is the scale a
 /// systematic mismatch biases the place by. Each direction keeps prior_sd^2 / (prior_sd^2 +
 /// sd_k^2) of the fit: all of it where the fit is well determined (rigid mounting, measured
 /// within 3 mm of the fit), the nominal where soft tissue leaves it undetermined.
-Vec3 geometric_place(const Vec3& d, const Eigen::Matrix3d& H, std::size_t n, double mismatch,
-                     double prior_sd) {
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(H);
+Vec3 geometric_place(const Vec3& d, const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>& es,
+                     std::size_t n, double mismatch, double prior_sd) {
   Vec3 out = Vec3::Zero();
   for (int k = 0; k < 3; ++k) {
     const double lambda = std::max(0.0, es.eigenvalues()(k)) / static_cast<double>(n);
@@ -1258,7 +1257,7 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
           !(excitation > 0.0 && seg_res[s] / excitation > opt.rigid_lever_inconsistency);
       const bool geometric = opt.lever_arm_place == LeverArmPlace::kGeometric;
       const Vec3 placed =
-          geometric ? geometric_place(d, Hs, lever_use.size(), seg_res[s], sigma_p) : d;
+          geometric ? geometric_place(d, es, lever_use.size(), seg_res[s], sigma_p) : d;
       std::ostringstream m;
       m.precision(3);
       if (d.norm() > opt.max_lever_shift) {  // the fit itself: the data against the geometry
