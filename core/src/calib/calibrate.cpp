@@ -193,7 +193,7 @@ std::vector<Vec3> smooth(const std::vector<Vec3>& x, const std::vector<char>& va
 /// independent under a mismatch that repeats with the gait (soft tissue), so the fit's own
 /// information, which counts every sample, would trust it far too much; this is the scale a
 /// systematic mismatch biases the place by. Each direction keeps prior_sd^2 / (prior_sd^2 +
-/// sd_k^2) of the fit: all of it where the fit is well determined (rigid mounting, measured
+/// sd_k^2) of the fit: nearly all where the fit is well determined (rigid mounting, measured
 /// within 3 mm of the fit for a nominal place 3 cm off, 1.1 cm for 8 cm), the nominal where
 /// soft tissue leaves it undetermined.
 Vec3 geometric_place(const Vec3& d, const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>& es,
