@@ -136,6 +136,29 @@ TEST(Calibrate, InAGaitLabFieldTheHatHeadingAndPlaceComeFromTheHipsCentreAcceler
   }
 }
 
+// On the stairs loop the pelvis turns less than on the treadmill: the hips' centre-acceleration
+// vectors excite the HAT's place 1.76-1.80 /s^2 in its weakest direction (seeds 7-9), below the
+// joint fit's 2 /s^2, which kept the nominal place (3 cm off). A vector gives three rows per
+// sample where the joint fit's norm gives one; from 1.5 /s^2 the vectors place it, measured
+// within 1.0 cm (the magnetometer-free chain's worst hip rotation on seed 8: 1.5 -> 0.4 deg).
+TEST(Calibrate, OnTheStairsLoopTheHipsCentreAccelerationVectorsPlaceTheHat) {
+  sim::WalkConfig c = walk(2.0, 10.0, 0.03, 0.0, 8);
+  c.condition = sim::Condition::kStairsLoop;
+  c.speed_kmh = 2.6;  // the condition's default in `kinfuse simulate`
+  c.field = sim::FieldKind::kGaitLab;
+  sim::Walker w(c);
+  const auto in = make_input(w);
+  const auto r = core::calib::calibrate(in);
+  const auto* lev = report(r, "hat", "lever_arms");
+  ASSERT_NE(lev, nullptr);
+  EXPECT_TRUE(lev->estimated) << lev->method;
+  EXPECT_NE(lev->method.find("centre-acceleration vectors"), std::string::npos) << lev->method;
+  EXPECT_LT(lev->excitation, 2.0);  // below the joint fit's bar: this is the case in point
+  const Errors e = errors(w, in, r, [](const std::string& n) { return n == "hat"; });
+  EXPECT_LT(e.max_point_m, 0.015);
+  EXPECT_LT(e.max_q_deg, 2.0);
+}
+
 // Without magnetometers the HAT had only the hips' dominant flexion axis, which pelvic rotation
 // biases (seed 4: 11.9 deg); the hips' centre accelerations need no field: measured 0.38 deg,
 // its lever arms placed too.

@@ -91,20 +91,25 @@ enum class LeverArmPlace {
 
 /// Thresholds of the method (SI units).
 struct CalibrationOptions {
-  double still_gyr = 0.12;            ///< rad/s: |w - mean| below this on every IMU while still
-  double still_acc = 0.35;            ///< m/s^2: |a - mean| below this while still
-  double min_still_s = 0.5;           ///< shortest usable still period
-  double max_still_s = 10.0;          ///< at most this much of the start is averaged
-  double min_motion_s = 20.0;         ///< shortest usable walking part
-  double min_flexion_rms = 0.6;       ///< rad/s: rms relative rate about a hinge axis to use it
-  double max_hinge_residual = 0.35;   ///< hinge fit rms / rms relative rate above: not a hinge
-  double max_lever_shift = 0.10;      ///< m: an IMU estimated farther from its nominal place is
-                                      ///< refused (data inconsistent with the nominal geometry)
-  double min_lever_excitation = 2.0;  ///< 1/s^2: rms change of the joint-acceleration residual
-                                      ///< per m of IMU displacement in the segment's weakest
-                                      ///< direction, below which its lever arms are refused
-  double max_lever_sd = 0.01;         ///< m: predicted sd of the IMU place in its weakest direction
-                                      ///< (residual rms / sqrt(smallest eigenvalue)) above: refused
+  double still_gyr = 0.12;             ///< rad/s: |w - mean| below this on every IMU while still
+  double still_acc = 0.35;             ///< m/s^2: |a - mean| below this while still
+  double min_still_s = 0.5;            ///< shortest usable still period
+  double max_still_s = 10.0;           ///< at most this much of the start is averaged
+  double min_motion_s = 20.0;          ///< shortest usable walking part
+  double min_flexion_rms = 0.6;        ///< rad/s: rms relative rate about a hinge axis to use it
+  double max_hinge_residual = 0.35;    ///< hinge fit rms / rms relative rate above: not a hinge
+  double max_lever_shift = 0.10;       ///< m: an IMU estimated farther from its nominal place is
+                                       ///< refused (data inconsistent with the nominal geometry)
+  double min_lever_excitation = 2.0;   ///< 1/s^2: rms change of the joint-acceleration residual
+                                       ///< per m of IMU displacement in the segment's weakest
+                                       ///< direction, below which its lever arms are refused
+  double min_vector_excitation = 1.5;  ///< 1/s^2: the same for a place from the centre-
+                                       ///< acceleration vectors (the HAT's from its hips): a
+                                       ///< vector gives three rows per sample where the joint
+                                       ///< fit's norm gives one (stairs loop: 1.76-1.80 1/s^2,
+                                       ///< placed within 1.0 cm)
+  double max_lever_sd = 0.01;  ///< m: predicted sd of the IMU place in its weakest direction
+                               ///< (residual rms / sqrt(smallest eigenvalue)) above: refused
   double rigid_lever_inconsistency = 0.05;  ///< m: rms joint-acceleration mismatch left after
                                             ///< the fit / the segment's weakest-direction
                                             ///< excitation, i.e. the IMU displacement that

@@ -1163,7 +1163,7 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
   // The lever arms again with the final headings (o = R^T (n - d) turns with them), the
   // places found from the vectors held.
   for (std::size_t s = 0; s < ns; ++s)
-    if (vec_placed[s] && vec_exc[s] >= opt.min_lever_excitation &&
+    if (vec_placed[s] && vec_exc[s] >= opt.min_vector_excitation &&
         vec_delta[s].norm() <= opt.max_lever_shift) {
       prior_w.segment<3>(3 * s).setConstant(sigma_e * sigma_e / (0.005 * 0.005));
       prior_c.segment<3>(3 * s) = vec_delta[s];
@@ -1205,11 +1205,11 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
       lev.residual = vec_res[s];
       lev.condition = vec_cond[s];
       lev.samples = vec_samples[s];
-      if (vec_exc[s] < opt.min_lever_excitation) {
+      if (vec_exc[s] < opt.min_vector_excitation) {
         m << "refused: too little motion to place the IMU, also from the centre-acceleration "
              "vectors of "
           << vec_from[s] << " (weakest direction excited " << vec_exc[s] << " 1/s^2, "
-          << opt.min_lever_excitation << " needed); nominal lever arms kept";
+          << opt.min_vector_excitation << " needed); nominal lever arms kept";
       } else if (vec_delta[s].norm() > opt.max_lever_shift) {
         m << "refused: the centre-acceleration vectors put the IMU " << vec_delta[s].norm()
           << " m from its nominal place (more than " << opt.max_lever_shift << " m); nominal kept";
