@@ -106,8 +106,8 @@ struct CalibrationOptions {
   double min_vector_excitation = 1.5;  ///< 1/s^2: the same for a place from the centre-
                                        ///< acceleration vectors (the HAT's from its hips): a
                                        ///< vector gives three rows per sample where the joint
-                                       ///< fit's norm gives one (stairs loop: 1.76-1.80 1/s^2,
-                                       ///< placed within 1.0 cm)
+                                       ///< fit's norm gives one (stairs loop: 1.74-1.80 1/s^2,
+                                       ///< placed within 0.9-2.1 cm, seeds 7-12)
   double max_lever_sd = 0.01;  ///< m: predicted sd of the IMU place in its weakest direction
                                ///< (residual rms / sqrt(smallest eigenvalue)) above: refused
   double rigid_lever_inconsistency = 0.05;  ///< m: rms joint-acceleration mismatch left after
