@@ -69,10 +69,10 @@ int cmd_calibrate(int argc, char** argv) {
       "HAT's): nonrigid (default: where the joint accelerations show soft tissue), always, "
       "never (hinge axes only)")(
       "lever-arms", po::value(&lever_arms)->value_name("PLACE"),
-      "where joint accelerations disagree beyond a rigid mounting (soft tissue): geometric "
-      "(default: the fit weighted against the nominal place by its uncertainty, per "
-      "direction) or effective (the fit: the place that makes the joint accelerations agree "
-      "best)")(
+      "the IMU place reported: geometric (default: each direction of the lever-arm fit "
+      "weighted against the nominal place by the uncertainty its mismatch leaves, so soft "
+      "tissue leaves the nominal where the fit is undetermined) or effective (the fit itself: "
+      "the place that makes the joint accelerations agree best)")(
       "field-norm-tol", po::value(&opt.field_norm_tol)->value_name("F"),
       "a segment's standing field counts as the HAT's if its norm is within this fraction of "
       "the HAT's (default 0.03) and its dip within --field-dip-tol-deg")(
