@@ -337,6 +337,40 @@ TEST_F(SoftTissueWalk, DefaultChainKeepsTheHipsRotationThatTheMeanOfTheModelTurn
   EXPECT_LT(worst(now, segments, "orientation"), 3.0);
 }
 
+// Soft tissue on the stairs loop in a gait-lab field (3 minutes, seed 8, IMUs 10 deg off, 3 cm
+// lever-arm errors, nominal description, `kinfuse calibrate` on the recording itself). Some
+// segments stand in a field unlike the HAT's, and at the loop's start a field bent only
+// horizontally passes the norm and dip check at the shanks. So the body heading, which the
+// HAT's heading follows, comes from the HAT's neighbours (the thighs) although soft tissue
+// makes their mounting non-rigid. Before, every agreeing segment voted, the shanks too, and the
+// left hip's rotation was 3.3 deg off (measured 1.9 now).
+TEST(SoftTissueGaitLab, CalibratedStairsWalkTakesTheBodyHeadingFromTheThighsAndHoldsTheHips) {
+  fs::path* dir = make_fixture_dir("kinfuse-sta-stairs-");
+  ASSERT_NO_FATAL_FAILURE(
+      simulate("--condition stairs_loop --minutes 3 --seed 8 --field gait_lab --mount-error-deg 10 "
+               "--lever-arm-error-cm 3 --soft-tissue --trial sst",
+               *dir));
+  const fs::path cal = *dir / "sst_cal.yaml";
+  const std::string config = (kSource / "configs" / "lower_body_7.yaml").string();
+  const std::string cmd = kExe + " calibrate --config " + config + " --recording " +
+                          (*dir / "sst.csv").string() + " --out " + cal.string() +
+                          " --quiet > /dev/null 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  const std::string text = slurp(cal);
+  EXPECT_NE(text.find("standing heading of 2 hinge-calibrated segment(s) (r_thigh, l_thigh)"),
+            std::string::npos);
+  const TrialResult r = run_variant(
+      "default=" + config, fs::path((*dir / "sst.csv").string() + ",description=" + cal.string()));
+  ASSERT_TRUE(r.error.empty()) << r.error;
+  double hips = 0.0;
+  for (const char* j : {"r_hip", "l_hip"})
+    hips = std::max(hips, row(r, j, "rot", "all")->score.abs_error.median);
+  std::printf("worst hip rotation median %.2f deg (3.3 with every agreeing segment voting)\n",
+              hips);
+  EXPECT_LT(hips, 2.5);
+  remove_fixture_dir(dir);
+}
+
 // A magnetometer-free walk: 2 minutes, seed 9, IMUs 10 deg off, 3 cm lever-arm errors, the true
 // mounting in the description, and the recording written again without its magnetometer
 // columns (an IMU without one). configs/lower_body_7_magfree.yaml on it (issue 12 item 3).

@@ -853,11 +853,20 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
       if (!has_hinge[p]) near[d] = 1;
       if (!has_hinge[d]) near[p] = 1;
     }
+    // Some segment standing in a field unlike the HAT's shows the field bent near the floor;
+    // a field bent only horizontally passes the norm and dip check, so the lower segments that
+    // pass it are not trusted either: the neighbours keep the body heading even when their
+    // mounting is not rigid (soft tissue; their hinge headings' artefact tilt is the smaller
+    // error there: 15-minute gait-lab stairs walk, worst hip rotation 3.39 -> 1.85 deg).
+    bool inhomogeneous = false;
+    for (std::size_t s = 0; s < ns; ++s)
+      inhomogeneous = inhomogeneous || (std::isfinite(field_norm[s]) && !field_ok[s]);
     const auto collect = [&](bool near_only) {
       std::vector<double> v;
       phi_from.clear();
       for (std::size_t s = 0; s < ns; ++s) {
-        if (!by_hinge[s] || !field_ok[s] || (near_only && (!near[s] || nonrigid[s]))) continue;
+        const bool neighbour = near[s] && (!nonrigid[s] || inhomogeneous);
+        if (!by_hinge[s] || !field_ok[s] || (near_only && !neighbour)) continue;
         const Vec3 m = R[s] * mag[s];  // segment frame; Y is vertical while standing
         if (std::hypot(m.x(), m.z()) < 0.2 * m.norm()) continue;
         v.push_back(std::atan2(m.z(), m.x()));
@@ -873,7 +882,8 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
     bool near_nonrigid = false;
     for (std::size_t s = 0; s < ns; ++s)
       near_nonrigid = near_nonrigid || (near[s] && by_hinge[s] && nonrigid[s]);
-    if (phi.empty() || near_nonrigid || !opt.body_heading_from_neighbours) phi = collect(false);
+    if (phi.empty() || (near_nonrigid && !inhomogeneous) || !opt.body_heading_from_neighbours)
+      phi = collect(false);
     if (!phi.empty()) {
       // Circular median: unwrap around the first value.
       for (double& p : phi)
