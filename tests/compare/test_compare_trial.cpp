@@ -345,7 +345,11 @@ TEST_F(SoftTissueWalk, DefaultChainKeepsTheHipsRotationThatTheMeanOfTheModelTurn
 // makes their mounting non-rigid. Before, every agreeing segment voted, the shanks too, and the
 // left hip's rotation was 3.3 deg off (measured 1.9 now).
 TEST(SoftTissueGaitLab, CalibratedStairsWalkTakesTheBodyHeadingFromTheThighsAndHoldsTheHips) {
-  fs::path* dir = make_fixture_dir("kinfuse-sta-stairs-");
+  struct Dir {  // removed however the test ends
+    fs::path* p = make_fixture_dir("kinfuse-sta-stairs-");
+    ~Dir() { remove_fixture_dir(p); }
+  } guard;
+  const fs::path* dir = guard.p;
   ASSERT_NO_FATAL_FAILURE(
       simulate("--condition stairs_loop --minutes 3 --seed 8 --field gait_lab --mount-error-deg 10 "
                "--lever-arm-error-cm 3 --soft-tissue --trial sst",
@@ -368,7 +372,6 @@ TEST(SoftTissueGaitLab, CalibratedStairsWalkTakesTheBodyHeadingFromTheThighsAndH
   std::printf("worst hip rotation median %.2f deg (3.3 with every agreeing segment voting)\n",
               hips);
   EXPECT_LT(hips, 2.5);
-  remove_fixture_dir(dir);
 }
 
 // A magnetometer-free walk: 2 minutes, seed 9, IMUs 10 deg off, 3 cm lever-arm errors, the true

@@ -840,6 +840,9 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
   double phi_body = 0.0, phi_mad = kMissing;
   std::size_t phi_n = 0;
   std::string phi_from;  // the segments the body heading came from
+  // Segments standing in a field unlike the HAT's (norm or dip): the field is bent near them.
+  std::size_t n_disturbed = 0;
+  for (std::size_t s = 0; s < ns; ++s) n_disturbed += std::isfinite(field_norm[s]) && !field_ok[s];
   if (have_still && walking) {
     // A field that bends only horizontally changes neither norm nor dip (to first order), so
     // the segments nearest the reference are preferred: the hinge-calibrated neighbours of the
@@ -858,9 +861,7 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
     // pass it are not trusted either: the neighbours keep the body heading even when their
     // mounting is not rigid (soft tissue; their hinge headings' artefact tilt is the smaller
     // error there: 15-minute gait-lab stairs walk, worst hip rotation 3.39 -> 1.85 deg).
-    bool inhomogeneous = false;
-    for (std::size_t s = 0; s < ns; ++s)
-      inhomogeneous = inhomogeneous || (std::isfinite(field_norm[s]) && !field_ok[s]);
+    const bool inhomogeneous = n_disturbed > 0;
     const auto collect = [&](bool near_only) {
       std::vector<double> v;
       phi_from.clear();
@@ -903,8 +904,6 @@ CalibrationResult calibrate(const CalibrationInput& in, const CalibrationOptions
       }
     }
   }
-  std::size_t n_disturbed = 0;
-  for (std::size_t s = 0; s < ns; ++s) n_disturbed += std::isfinite(field_norm[s]) && !field_ok[s];
   if (n_disturbed > 0)
     res.notes.push_back(std::to_string(n_disturbed) +
                         " segment(s) stand in a field unlike the HAT's (norm or dip differ): "
