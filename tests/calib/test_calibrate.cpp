@@ -24,6 +24,15 @@ struct Errors {
 const core::calib::QuantityReport* report(const core::calib::CalibrationResult& r,
                                           const std::string& seg, const std::string& what);
 
+/// The farthest of a calibrated segment's joint points (`points`) from the true ones, m.
+double point_error(const sim::Mounting& m, const core::calib::NominalSegment& seg) {
+  double dp = 0.0;
+  for (int i = 0; i < m.point_count; ++i)
+    for (const auto& [pn, v] : seg.points)
+      if (pn == sim::joint_name(m.joints[i])) dp = std::max(dp, (v - m.points[i]).norm());
+  return dp;
+}
+
 /// Largest q_SI angle error, and largest point error over the lever arms that were estimated
 /// (a refused one keeps its nominal value by design; the tests say which may be refused).
 Errors errors(const sim::Walker& w, const core::calib::CalibrationInput& in,
@@ -36,10 +45,7 @@ Errors errors(const sim::Walker& w, const core::calib::CalibrationInput& in,
     const sim::Mounting& m = w.mounting(sim_segment(name));
     const double dq = kDeg * r.segments[s].q_si.angularDistance(m.q_si);
     e.max_q_deg = std::max(e.max_q_deg, dq);
-    double dp = 0.0;
-    for (int i = 0; i < m.point_count; ++i)
-      for (const auto& [pn, v] : r.segments[s].points)
-        if (pn == sim::joint_name(m.joints[i])) dp = std::max(dp, (v - m.points[i]).norm());
+    const double dp = point_error(m, r.segments[s]);
     const auto* lev = report(r, name, "lever_arms");
     if (lev && lev->estimated) e.max_point_m = std::max(e.max_point_m, dp);
     std::printf("  %-8s q_si error %.2f deg (nominal %.2f), lever arms %.1f mm\n", name.c_str(), dq,
@@ -255,15 +261,6 @@ TEST(
     core::calib::CalibrationOptions effective_opt;
     effective_opt.lever_arm_place = core::calib::LeverArmPlace::kEffective;
     const auto eff = core::calib::calibrate(in, effective_opt);
-    // The farthest joint point of segment s from the truth, over the points the fit placed.
-    const auto point_error = [&](const core::calib::CalibrationResult& c, std::size_t s,
-                                 const sim::Mounting& m) {
-      double dp = 0.0;
-      for (int i = 0; i < m.point_count; ++i)
-        for (const auto& [pn, v] : c.segments[s].points)
-          if (pn == sim::joint_name(m.joints[i])) dp = std::max(dp, (v - m.points[i]).norm());
-      return dp;
-    };
     int placed = 0;
     for (std::size_t s = 0; s < in.topology.segments.size(); ++s) {
       const std::string& name = in.topology.segments[s].name;
@@ -287,7 +284,7 @@ TEST(
         EXPECT_FALSE(lev->estimated);
         continue;
       }
-      const double dp = point_error(r, s, m);
+      const double dp = point_error(m, r.segments[s]);
       EXPECT_LT(dp, 0.04) << name << " seed " << seed;  // estimated, or the nominal kept
       worst_geometric = std::max(worst_geometric, dp);
       if (!lev->estimated) {  // only the geometry guard may refuse them
@@ -302,7 +299,7 @@ TEST(
       if (lev_eff->estimated) {
         EXPECT_NE(lev_eff->method.find("EFFECTIVE lever arms"), std::string::npos)
             << lev_eff->method;
-        worst_effective = std::max(worst_effective, point_error(eff, s, m));
+        worst_effective = std::max(worst_effective, point_error(m, eff.segments[s]));
       }
       // The same q_SI either way: the place is chosen after the headings.
       EXPECT_LT(kDeg * eff.segments[s].q_si.angularDistance(r.segments[s].q_si), 1e-9) << name;
