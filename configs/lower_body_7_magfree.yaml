@@ -34,9 +34,18 @@ startup:
 # the vertical component only where the chain observes the heading) and quaternion process
 # noise 0.008 (the accelerometer and the joint accelerations bound the attitude error sooner);
 # acc_noise and acc_adaptive_noise as in lower_body_7.yaml.
+# acc_heading_offset_learn 5 s: soft tissue biases the accelerometer rows' heading relative to
+# the joint acceleration handed on by a constant (a leg turned 10-24 deg against the pelvis
+# within 30 s of walking); over the first 5 s of walking the rows are observed, not fused, while
+# the gyroscopes hold the start-up headings, and the offset that explains them is learned and
+# then taken out (kinfuse_filters/acc_heading_offset.hpp). It needs start-up headings that are
+# right relative to each other: a description from `kinfuse calibrate` or the exact mounting.
+# 15-min gait-lab walks with soft tissue and calibration, treadmill seeds 1-3 and stairs, worst
+# joint rotation 3.1/14.1/10.7/5.0 -> 2.4/2.3/2.7/3.3 deg; clean 0.5-1.3 -> 0.7-1.2 deg
+# (docs/joint_constraints.md, "The accelerometer rows' heading offset").
 filter_defaults:
   model_ekf: {acc_noise: 0.7, acc_adaptive_noise: 0.2, quat_process_noise: 0.008,
-              motion_bias_time: 100.0}
+              motion_bias_time: 100.0, acc_heading_offset_learn: 5.0}
 
 # The body's common heading is not observed by anything here; relative corrections (the joint
 # accelerations move the child only) still turned the whole body by 1-9 deg/min. The gauge turns

@@ -441,14 +441,68 @@ fs::path* MagnetometerFreeWalk::dir_ = nullptr;
 TEST_F(MagnetometerFreeWalk, WithoutMagnetometerColumnsTheChainStillHoldsTheHipsRotation) {
   // Without any field each filter's heading started as a gauge that nothing could correct, so
   // the legs' headings splayed by their gyroscopes' integration (left hip rotation 3.31 deg on
-  // this walk); the chain's first heading observation now ends the gauge.
-  const TrialResult r = run();
+  // this walk); the chain's first heading observation now ends the gauge. Checked without the
+  // accelerometer rows' learned heading offset (next test) so that the gauge alone is measured.
+  const TrialResult r = run(",filter_defaults.model_ekf.acc_heading_offset_learn=0");
   ASSERT_TRUE(r.error.empty()) << r.error;
   const double rot = worst(r, {"r_hip", "l_hip"}, "rot");
   std::printf("worst hip rotation %.2f, adduction %.2f, flexion %.2f deg\n", rot,
               worst(r, joints(), "add"), worst(r, joints(), "flex"));
   EXPECT_LT(rot, 1.5);  // measured 0.74
   EXPECT_LT(worst(r, joints(), "add"), 1.5);
+}
+
+TEST_F(MagnetometerFreeWalk, TheLearnedHeadingOffsetCostsACleanWalkLessThan2DegOfJointRotation) {
+  // Without soft tissue the rows' heading has no bias to learn; what the 5 s window learns is
+  // its noise and the gyroscopes' drift over it (measured worst joint rotation 0.73 without the
+  // offset, 1.53 deg with it, the knee's; 2.02 with a 10 s window).
+  const TrialResult r = run();
+  ASSERT_TRUE(r.error.empty()) << r.error;
+  const double rot = worst(r, joints(), "rot");
+  std::printf("worst joint rotation %.2f deg\n", rot);
+  EXPECT_LT(rot, 2.0);
+  EXPECT_LT(worst(r, joints(), "add"), 1.5);
+}
+
+// Soft tissue without any magnetometer (2 minutes, treadmill, seed 7, gait-lab field, IMUs 10 deg
+// off, 3 cm lever-arm errors, `kinfuse calibrate` on the recording, configs/lower_body_7_magfree
+// .yaml). The accelerometer rows' heading relative to the joint acceleration handed on is biased
+// by the artefact, and without a field nothing else holds a thigh against the pelvis: the legs
+// turned 10-16 deg against it within 30 s. The offset learned over the first 5 s of walking
+// (acc_heading_offset_learn) keeps the start-up's relative headings.
+TEST(SoftTissueMagnetometerFree, TheLearnedAccelerometerHeadingOffsetHoldsTheLegsAgainstThePelvis) {
+  struct Dir {  // removed however the test ends
+    fs::path* p = make_fixture_dir("kinfuse-sta-magfree-");
+    ~Dir() { remove_fixture_dir(p); }
+  } guard;
+  const fs::path* dir = guard.p;
+  ASSERT_NO_FATAL_FAILURE(
+      simulate("--minutes 2 --seed 7 --field gait_lab --mount-error-deg 10 --lever-arm-error-cm 3 "
+               "--soft-tissue --trial mst",
+               *dir));
+  const fs::path cal = *dir / "mst_cal.yaml";
+  const std::string cmd = kExe + " calibrate --config " +
+                          (kSource / "configs" / "lower_body_7.yaml").string() + " --recording " +
+                          (*dir / "mst.csv").string() + " --out " + cal.string() +
+                          " --quiet > /dev/null 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  const std::string config = (kSource / "configs" / "lower_body_7_magfree.yaml").string();
+  const fs::path rec((*dir / "mst.csv").string() + ",description=" + cal.string());
+  const TrialResult learned = run_variant("magfree=" + config, rec);
+  const TrialResult paper =
+      run_variant("off=" + config + ",filter_defaults.model_ekf.acc_heading_offset_learn=0", rec);
+  ASSERT_TRUE(learned.error.empty()) << learned.error;
+  ASSERT_TRUE(paper.error.empty()) << paper.error;
+  double w_learned = 0.0, w_paper = 0.0;
+  for (const char* j : {"r_hip", "l_hip", "r_knee", "l_knee", "r_ankle", "l_ankle"}) {
+    w_learned = std::max(w_learned, row(learned, j, "rot", "all")->score.abs_error.median);
+    w_paper = std::max(w_paper, row(paper, j, "rot", "all")->score.abs_error.median);
+  }
+  std::printf("worst joint rotation median: without the offset %.2f, learned %.2f deg\n", w_paper,
+              w_learned);
+  // Measured 16.25 -> 2.14 deg.
+  EXPECT_GT(w_paper, 8.0);
+  EXPECT_LT(w_learned, 3.5);
 }
 
 TEST_F(MagnetometerFreeWalk, HeadingGaugeHoldsTheBodyHeadingAndLeavesTheJointAnglesAlone) {
@@ -467,7 +521,8 @@ TEST_F(MagnetometerFreeWalk, HeadingGaugeHoldsTheBodyHeadingAndLeavesTheJointAng
       "worst segment orientation median: gauge %.2f, none %.2f deg; joint-angle medians differ by "
       "%.4f deg at most\n",
       seg_gauge, seg_none, diff);
-  // Measured: 0.87 / 3.04 deg (the common heading drifted 10 deg in 2 minutes without it).
+  // Measured: 1.16 / 6.00 deg (0.87 / 3.04 without the learned heading offset; the common
+  // heading drifted 10 deg in 2 minutes without the gauge).
   EXPECT_LT(seg_gauge, 1.5);
   EXPECT_GT(seg_none, 2.0 * seg_gauge);
   EXPECT_LT(diff, 1e-4);  // a common turn: the joint angles are the chain's own (to rounding)

@@ -115,7 +115,10 @@ struct RunOptions {
   Vec3 gyro_bias = Vec3::Zero();   ///< constant, not in the still period, rad/s
   Vec3 a1_bias = Vec3::Zero();     ///< constant error of the E_a1 handed on (a parent's model
                                    ///< error, e.g. soft tissue), m/s^2
+  double a1_heading_bias = 0.0;    ///< E_a1 handed on turned by this about Earth Y, rad (a
+                                   ///< bias that follows the motion, as soft tissue's does)
   bool use_r1 = true;              ///< hand r1 to the filter
+  bool withhold_mag = false;       ///< the field at start-up only (NaN samples after it)
   unsigned seed = 1;
   int record_every = 1;  ///< keep every n-th sample's errors
 };
@@ -177,8 +180,11 @@ RunResult run_filter(Filter& filter, const Motion& motion, const RunOptions& opt
     in.dt = dt;
     in.gyr = m.omega + opt.gyro_bias + noise(opt.gyro_noise);
     in.acc = m.acc + noise(opt.acc_noise);
-    in.mag = m.mag + noise(opt.mag_noise);
+    in.mag = opt.withhold_mag ? Vec3::Constant(std::nan("")) : Vec3(m.mag + noise(opt.mag_noise));
     in.a1_earth = m.a1_earth + opt.a1_bias;  // exact unless biased (zero for a fixed pivot)
+    if (opt.a1_heading_bias != 0.0) {
+      in.a1_earth = Eigen::AngleAxisd(opt.a1_heading_bias, Vec3::UnitY()) * in.a1_earth;
+    }
     in.r1 = opt.use_r1 ? motion.r1 : Vec3::Zero();
     const SegmentEstimate& est = filter.step(in);
     res.flags_seen |= est.diagnostics.flags;

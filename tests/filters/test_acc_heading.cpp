@@ -3,10 +3,15 @@
 // 100 Hz, noisy) whose pivot accelerates horizontally (a1 handed on exactly, as by a parent
 // segment), without magnetometer and with a constant gyro bias, the Earth-frame a1 of eq 2 is
 // the only heading information: kept (1, the paper) it bounds the heading error, dropped (0)
-// the heading follows the gyroscope's integration.
+// the heading follows the gyroscope's integration. The same swing with the a1 handed on turned
+// about Earth Y (a bias, as soft tissue's) checks acc_heading_offset_learn
+// (acc_heading_offset.hpp).
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <random>
+
+#include "kinfuse_filters/acc_heading_offset.hpp"
 
 #include "filter_factory.hpp"
 #include "swing_motion.hpp"
@@ -54,6 +59,102 @@ TEST(ModelEkfAccHeading, DroppedTheHeadingDriftsWithTheGyroBiasKeptTheLeverArmBo
 TEST(ModelEkfAccHeading, OneIsThePapersFilterBitForBit) {
   ModelEkf a(params_of<ModelEkf>(Overrides{}));
   ModelEkf b(params_of<ModelEkf>(Overrides{{"acc_heading", 1.0}}));
+  RunOptions opt;
+  opt.duration = 20.0;
+  const RunResult ra = run_filter(a, SwingMotion{}, opt);
+  const RunResult rb = run_filter(b, SwingMotion{}, opt);
+  ASSERT_EQ(ra.q_est.size(), rb.q_est.size());
+  for (std::size_t i = 0; i < ra.q_est.size(); ++i)
+    ASSERT_EQ(ra.q_est[i].coeffs(), rb.q_est[i].coeffs()) << "sample " << i;
+}
+
+// --- acc_heading_offset_learn -------------------------------------------------------------
+
+TEST(AccHeadingOffset, SensitivityIsTheDerivativeOfTheTurnedModelAtZero) {
+  // g = dh/dbeta of h(beta) = S_R^T apply_beta(E_a1), by central differences of apply().
+  const Vec4 q = Vec4(0.9, 0.2, -0.3, 0.25).normalized();
+  const Vec3 a1(2.0, -1.0, 3.0);
+  const double step = 1e-6;
+  AccHeadingOffset plus, minus;
+  AccHeadingOffset::Settings s;
+  s.learn = 0.01;
+  // A window of one sample whose residual is +-step g learns beta = +-step.
+  const Vec3 g = AccHeadingOffset::sensitivity(q, a1);
+  plus.reset();
+  minus.reset();
+  plus.observe(s, step * g, g, 1.0, 0.01);
+  minus.observe(s, -step * g, g, 1.0, 0.01);
+  ASSERT_NEAR(plus.beta(), step, 1e-18);
+  const Vec3 fd =
+      (rotate_inverse_poly(q, plus.apply(a1)) - rotate_inverse_poly(q, minus.apply(a1))) /
+      (2.0 * step);
+  EXPECT_LT((fd - g).norm(), 1e-7 * g.norm()) << fd.transpose() << " vs " << g.transpose();
+}
+
+TEST(AccHeadingOffset, LearnsTheOffsetOfNoisyResidualsAndRefusesOneBeyondTheLimit) {
+  AccHeadingOffset o;
+  AccHeadingOffset::Settings s;
+  s.learn = 5.0;
+  o.reset();
+  EXPECT_TRUE(o.learning(s));
+  std::mt19937 rng(3);
+  std::normal_distribution<double> n(0.0, 0.5);  // m/s^2, the residual's noise
+  const double beta = 12.0 * kDeg;
+  bool closed = false;
+  for (int k = 0; k < 600 && !closed; ++k) {
+    const Vec3 g(n(rng) * 6.0, n(rng) * 6.0, n(rng) * 6.0);  // a1 of a few m/s^2
+    closed = o.observe(s, beta * g + Vec3(n(rng), n(rng), n(rng)), g, 0.25, 0.01);
+  }
+  EXPECT_TRUE(closed);
+  EXPECT_FALSE(o.learning(s));
+  EXPECT_NEAR(o.beta(), beta, 0.3 * kDeg);  // 500 samples of 3 rows: sd ~0.03 deg
+  // The same residuals for 60 deg, beyond the 45 deg limit: refused, the model unturned.
+  AccHeadingOffset far;
+  far.reset();
+  for (int k = 0; k < 600; ++k) {
+    const Vec3 g(n(rng) * 6.0, n(rng) * 6.0, n(rng) * 6.0);
+    far.observe(s, 60.0 * kDeg * g, g, 0.25, 0.01);
+  }
+  EXPECT_FALSE(far.learning(s));
+  EXPECT_EQ(far.beta(), 0.0);
+  EXPECT_EQ(far.apply(Vec3(1.0, 2.0, 3.0)), Vec3(1.0, 2.0, 3.0));
+  // learn = 0 (the default): never learning.
+  EXPECT_FALSE(o.learning(AccHeadingOffset::Settings{}));
+}
+
+// The field gives the start-up heading and is then withheld (a magnetometer-free chain's
+// `magnetometer: off`), so the heading is known when the window opens.
+RunResult run_with_turned_a1(double learn_seconds, double turn) {
+  ModelEkf f(params_of<ModelEkf>(Overrides{{"acc_heading_offset_learn", learn_seconds}}));
+  RunOptions opt;
+  opt.withhold_mag = true;
+  opt.duration = 120.0;
+  opt.a1_heading_bias = turn;
+  SwingMotion m;
+  m.pivot_acc_amp = Vec3(3.0, 0.0, 2.0);  // m/s^2, horizontal
+  return run_filter(f, m, opt);
+}
+
+TEST(ModelEkfAccHeadingOffset,
+     AHandedOnAccelerationTurned15DegPullsTheHeadingUnlessTheOffsetIsLearned) {
+  const double turn = 15.0 * kDeg;
+  const RunResult paper = run_with_turned_a1(0.0, turn);
+  const RunResult learned = run_with_turned_a1(5.0, turn);
+  const RunResult exact = run_with_turned_a1(5.0, 0.0);
+  std::printf("heading error after 120 s: paper %.2f, learned %.2f, learned on exact a1 %.2f deg\n",
+              last_abs(paper.heading_deg), last_abs(learned.heading_deg),
+              last_abs(exact.heading_deg));
+  // The rows pull the heading to the turned a1 (about 15 deg); with the offset learned in the
+  // first 5 s, while the gyroscope holds the start-up heading, they hold the start-up's.
+  EXPECT_GT(last_abs(paper.heading_deg), 10.0);
+  EXPECT_LT(last_abs(learned.heading_deg), 2.0);
+  EXPECT_LT(last_abs(exact.heading_deg), 2.0);  // nothing to learn: nothing lost
+  EXPECT_LT(median(learned.inclination_deg), 1.0);
+}
+
+TEST(ModelEkfAccHeadingOffset, OffIsThePapersFilterBitForBit) {
+  ModelEkf a(params_of<ModelEkf>(Overrides{}));
+  ModelEkf b(params_of<ModelEkf>(Overrides{{"acc_heading_offset_learn", 0.0}}));
   RunOptions opt;
   opt.duration = 20.0;
   const RunResult ra = run_filter(a, SwingMotion{}, opt);

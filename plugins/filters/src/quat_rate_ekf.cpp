@@ -121,6 +121,7 @@ ParamTable<QuatRateEkf::Settings> QuatRateEkf::parameter_table(AccelerometerMode
                         "accelerate on average, so a mean of the model is model error (soft "
                         "tissue, lever arms); 0 = off (the paper)"),
            &S::acc_model_mean_time);
+    AccHeadingOffset::declare(t, &S::acc_offset, AccHeadingOffset::Settings{});
   }
   return t;
 }
@@ -493,6 +494,7 @@ void QuatRateEkf::initialise(const StillPeriod& still) {
   if (all_finite(field_earth_)) mag_detector_.reset(still.mag, rotate_inverse(s.q0, Vec3::UnitY()));
   rest_.reset(gyro_bias_);
   motion_bias_.reset(x_.segment<4>(kQuat));
+  acc_offset_.reset();
   initialised_ = true;
   estimate_ = SegmentEstimate{};
   estimate_.q = s.q0;
@@ -568,6 +570,9 @@ void QuatRateEkf::gather(const FilterInput& in, const InputValidity& v, Batch* b
         model_acc_mean_gain_(in.dt, st.acc_model_mean_time) * (modelled - model_acc_mean_);
     ctx.a1_earth -= model_acc_mean_;
   }
+  const bool learn_offset = model_ == AccelerometerModel::kKinematic && in.a1_known &&
+                            acc_offset_.learning(st.acc_offset);
+  if (model_ == AccelerometerModel::kKinematic) ctx.a1_earth = acc_offset_.apply(ctx.a1_earth);
   Meas h;  // h(x-), eq 23
   linearise(x_, ctx, &h, &b->H);
 
@@ -601,8 +606,19 @@ void QuatRateEkf::gather(const FilterInput& in, const InputValidity& v, Batch* b
       // parent: a rotation by phi about Earth Y moves h_a by phi S_R^T (e_y x E_a1), so these
       // rows carry heading information when the horizontal |E_a1| exceeds their sigma (and
       // acc_heading keeps it).
-      if (model_ == AccelerometerModel::kKinematic && in.a1_known && st.acc_heading > 0.0 &&
-          ctx.a1_earth[0] * ctx.a1_earth[0] + ctx.a1_earth[2] * ctx.a1_earth[2] > av) {
+      const bool heading_informative =
+          model_ == AccelerometerModel::kKinematic && in.a1_known &&
+          ctx.a1_earth[0] * ctx.a1_earth[0] + ctx.a1_earth[2] * ctx.a1_earth[2] > av;
+      if (learn_offset) {
+        // acc_heading_offset_learn (header): while the offset is learned the rows are observed,
+        // not fused, so no state absorbs their bias.
+        b->acc_heading_blind = true;
+        if (heading_informative) {
+          acc_offset_.observe(st.acc_offset, ya,
+                              AccHeadingOffset::sensitivity(x_.segment<4>(kQuat), ctx.a1_earth), av,
+                              in.dt);
+        }
+      } else if (heading_informative && st.acc_heading > 0.0) {
         release_heading_gauge();
         if (st.motion_bias.time > 0.0) motion_bias_.note_heading_observed();
       }
@@ -681,6 +697,7 @@ double QuatRateEkf::update(const Batch& b) {
   const Vec4 d = scale_heading ? heading_direction(x_.segment<4>(kQuat)) : Vec4::Zero();
   for (int i = R::kAcc; i < R::kAcc + R::kAccDim; ++i) {
     if (!b.use[i]) continue;
+    if (b.acc_heading_blind) continue;  // learning the offset: observed, not fused (header)
     if (!scale_heading) {
       row_update(b.H.row(i), b.y[i], b.r[i], acc_q_only);
       continue;

@@ -40,6 +40,12 @@
 //    the joint constraints and the gyroscope. That is the right model when the horizontal
 //    prediction error is not noise but a bias correlated with the motion (soft-tissue motion
 //    of the IMU and a1 handed on from a segment that has it).
+//  - Heading offset of the model (`acc_heading_offset_learn` T > 0, model_ekf; 0 = off, the
+//    paper): over the first T s of heading-informative accelerometer rows the rows are fused
+//    blind to the heading and the offset beta about Earth Y that explains their residual is
+//    learned (AccHeadingOffset, kinfuse_filters/acc_heading_offset.hpp); then the rows use
+//    E_a1 turned by -beta. Soft tissue biases the rows' heading by a constant; the offset keeps
+//    the start-up's relative heading instead (magnetometer-free chains).
 //  - Mean of the model (`acc_model_mean_time` τ > 0, model_ekf; 0 = off, the paper): the
 //    accelerometer rows use E_a1 - m instead of E_a1, where m is a first-order running mean
 //    (time constant τ) of the modelled IMU acceleration in Earth, E_a1 + R(q-)(w_dot x r1 +
@@ -81,6 +87,7 @@
 #include "kinfuse/heading_shift.hpp"
 #include "kinfuse/orientation_correction.hpp"
 #include "kinfuse/params.hpp"
+#include "kinfuse_filters/acc_heading_offset.hpp"
 #include "kinfuse_filters/input_validity.hpp"
 #include "kinfuse_filters/measurement_gates.hpp"
 #include "kinfuse_filters/motion_bias.hpp"
@@ -143,6 +150,7 @@ class QuatRateEkf : public Filter, public OrientationCorrectable, public Heading
     MagUpdate mag_update = MagUpdate::kFullVector;  ///< mag_update
     double acc_heading = 1.0;                       ///< acc_heading, 1 (model_ekf only)
     double acc_model_mean_time = 0.0;               ///< acc_model_mean_time, s (model_ekf; 0 off)
+    AccHeadingOffset::Settings acc_offset;          ///< acc_heading_offset_*, (model_ekf only)
     AccelerometerGate::Settings acc;                ///< acc_gate, free_acc_gate, ...
     MagDisturbanceDetector::Settings mag;           ///< mag_norm_gate, mag_dip_gate, ...
     RestDetector::Settings rest;                    ///< rest_detection, ...
@@ -242,6 +250,7 @@ class QuatRateEkf : public Filter, public OrientationCorrectable, public Heading
     bool use_heading = false;               ///< the heading row (mag_update = heading)
     double y_heading = 0.0, r_heading = 1.0;
     CoreRow H_heading = CoreRow::Zero();
+    bool acc_heading_blind = false;  ///< learning the offset: acc rows observed, not fused
     MeasurementContext ctx;
   };
 
@@ -285,6 +294,7 @@ class QuatRateEkf : public Filter, public OrientationCorrectable, public Heading
   MagDisturbanceDetector mag_detector_;
   RestDetector rest_;
   MotionBias motion_bias_;
+  AccHeadingOffset acc_offset_;
   SegmentEstimate estimate_;
 };
 
