@@ -337,6 +337,24 @@ TEST_F(SoftTissueWalk, DefaultChainKeepsTheHipsRotationThatTheMeanOfTheModelTurn
   EXPECT_LT(worst(now, segments, "orientation"), 3.0);
 }
 
+/// A fixture directory removed however the test ends.
+struct ScopedFixtureDir {
+  explicit ScopedFixtureDir(const char* prefix) : p(make_fixture_dir(prefix)) {}
+  ~ScopedFixtureDir() { remove_fixture_dir(p); }
+  fs::path* p;
+};
+
+/// `kinfuse calibrate` with configs/lower_body_7.yaml on DIR/TRIAL.csv; returns DIR/TRIAL_cal.yaml.
+fs::path calibrate_trial(const fs::path& dir, const std::string& trial) {
+  const fs::path cal = dir / (trial + "_cal.yaml");
+  const std::string cmd = kExe + " calibrate --config " +
+                          (kSource / "configs" / "lower_body_7.yaml").string() + " --recording " +
+                          (dir / (trial + ".csv")).string() + " --out " + cal.string() +
+                          " --quiet > /dev/null 2>&1";
+  EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  return cal;
+}
+
 // Soft tissue on the stairs loop in a gait-lab field (3 minutes, seed 8, IMUs 10 deg off, 3 cm
 // lever-arm errors, nominal description, `kinfuse calibrate` on the recording itself). Some
 // segments stand in a field unlike the HAT's, and at the loop's start a field bent only
@@ -345,21 +363,15 @@ TEST_F(SoftTissueWalk, DefaultChainKeepsTheHipsRotationThatTheMeanOfTheModelTurn
 // makes their mounting non-rigid. Before, every agreeing segment voted, the shanks too, and the
 // left hip's rotation was 3.3 deg off (measured 1.9 now).
 TEST(SoftTissueGaitLab, CalibratedStairsWalkTakesTheBodyHeadingFromTheThighsAndHoldsTheHips) {
-  struct Dir {  // removed however the test ends
-    fs::path* p = make_fixture_dir("kinfuse-sta-stairs-");
-    ~Dir() { remove_fixture_dir(p); }
-  } guard;
+  const ScopedFixtureDir guard("kinfuse-sta-stairs-");
   const fs::path* dir = guard.p;
   ASSERT_NO_FATAL_FAILURE(
       simulate("--condition stairs_loop --minutes 3 --seed 8 --field gait_lab --mount-error-deg 10 "
                "--lever-arm-error-cm 3 --soft-tissue --trial sst",
                *dir));
-  const fs::path cal = *dir / "sst_cal.yaml";
+  const fs::path cal = calibrate_trial(*dir, "sst");
+  ASSERT_FALSE(HasFailure());
   const std::string config = (kSource / "configs" / "lower_body_7.yaml").string();
-  const std::string cmd = kExe + " calibrate --config " + config + " --recording " +
-                          (*dir / "sst.csv").string() + " --out " + cal.string() +
-                          " --quiet > /dev/null 2>&1";
-  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
   const std::string text = slurp(cal);
   EXPECT_NE(text.find("standing heading of 2 hinge-calibrated segment(s) (r_thigh, l_thigh)"),
             std::string::npos);
@@ -471,21 +483,14 @@ TEST_F(MagnetometerFreeWalk, TheLearnedHeadingOffsetCostsACleanWalkLessThan2DegO
 // turned 10-16 deg against it within 30 s. The offset learned over the first 5 s of walking
 // (acc_heading_offset_learn) keeps the start-up's relative headings.
 TEST(SoftTissueMagnetometerFree, TheLearnedAccelerometerHeadingOffsetHoldsTheLegsAgainstThePelvis) {
-  struct Dir {  // removed however the test ends
-    fs::path* p = make_fixture_dir("kinfuse-sta-magfree-");
-    ~Dir() { remove_fixture_dir(p); }
-  } guard;
+  const ScopedFixtureDir guard("kinfuse-sta-magfree-");
   const fs::path* dir = guard.p;
   ASSERT_NO_FATAL_FAILURE(
       simulate("--minutes 2 --seed 7 --field gait_lab --mount-error-deg 10 --lever-arm-error-cm 3 "
                "--soft-tissue --trial mst",
                *dir));
-  const fs::path cal = *dir / "mst_cal.yaml";
-  const std::string cmd = kExe + " calibrate --config " +
-                          (kSource / "configs" / "lower_body_7.yaml").string() + " --recording " +
-                          (*dir / "mst.csv").string() + " --out " + cal.string() +
-                          " --quiet > /dev/null 2>&1";
-  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  const fs::path cal = calibrate_trial(*dir, "mst");
+  ASSERT_FALSE(HasFailure());
   const std::string config = (kSource / "configs" / "lower_body_7_magfree.yaml").string();
   const fs::path rec((*dir / "mst.csv").string() + ",description=" + cal.string());
   const TrialResult learned = run_variant("magfree=" + config, rec);

@@ -56,9 +56,10 @@ TEST(ModelEkfAccHeading, DroppedTheHeadingDriftsWithTheGyroBiasKeptTheLeverArmBo
   EXPECT_LT(median(dropped.inclination_deg), 1.0);
 }
 
-TEST(ModelEkfAccHeading, OneIsThePapersFilterBitForBit) {
+/// The filter with `overrides` gives the defaults' (the paper's) estimates bit for bit.
+void expect_papers_filter_bit_for_bit(const Overrides& overrides) {
   ModelEkf a(params_of<ModelEkf>(Overrides{}));
-  ModelEkf b(params_of<ModelEkf>(Overrides{{"acc_heading", 1.0}}));
+  ModelEkf b(params_of<ModelEkf>(overrides));
   RunOptions opt;
   opt.duration = 20.0;
   const RunResult ra = run_filter(a, SwingMotion{}, opt);
@@ -66,6 +67,10 @@ TEST(ModelEkfAccHeading, OneIsThePapersFilterBitForBit) {
   ASSERT_EQ(ra.q_est.size(), rb.q_est.size());
   for (std::size_t i = 0; i < ra.q_est.size(); ++i)
     ASSERT_EQ(ra.q_est[i].coeffs(), rb.q_est[i].coeffs()) << "sample " << i;
+}
+
+TEST(ModelEkfAccHeading, OneIsThePapersFilterBitForBit) {
+  expect_papers_filter_bit_for_bit(Overrides{{"acc_heading", 1.0}});
 }
 
 // --- acc_heading_offset_learn -------------------------------------------------------------
@@ -153,15 +158,7 @@ TEST(ModelEkfAccHeadingOffset,
 }
 
 TEST(ModelEkfAccHeadingOffset, OffIsThePapersFilterBitForBit) {
-  ModelEkf a(params_of<ModelEkf>(Overrides{}));
-  ModelEkf b(params_of<ModelEkf>(Overrides{{"acc_heading_offset_learn", 0.0}}));
-  RunOptions opt;
-  opt.duration = 20.0;
-  const RunResult ra = run_filter(a, SwingMotion{}, opt);
-  const RunResult rb = run_filter(b, SwingMotion{}, opt);
-  ASSERT_EQ(ra.q_est.size(), rb.q_est.size());
-  for (std::size_t i = 0; i < ra.q_est.size(); ++i)
-    ASSERT_EQ(ra.q_est[i].coeffs(), rb.q_est[i].coeffs()) << "sample " << i;
+  expect_papers_filter_bit_for_bit(Overrides{{"acc_heading_offset_learn", 0.0}});
 }
 
 }  // namespace
