@@ -601,7 +601,9 @@ void QuatRateEkf::gather(const FilterInput& in, const InputValidity& v, Batch* b
       double av = st.acc_noise * st.acc_noise + d.extra_variance;
       if (!in.a1_known) av += st.free_base_acc_noise * st.free_base_acc_noise;
       b->r.segment<R::kAccDim>(R::kAcc).setConstant(av);
-      use_rows(R::kAcc, R::kAccDim);
+      // acc_heading_offset_learn (header): while the offset is learned the rows are observed,
+      // not fused, so no state absorbs their bias.
+      if (!learn_offset) use_rows(R::kAcc, R::kAccDim);
       // The joint acceleration handed on (eqs 8-11) observes the heading relative to the
       // parent: a rotation by phi about Earth Y moves h_a by phi S_R^T (e_y x E_a1), so these
       // rows carry heading information when the horizontal |E_a1| exceeds their sigma (and
@@ -610,9 +612,6 @@ void QuatRateEkf::gather(const FilterInput& in, const InputValidity& v, Batch* b
           model_ == AccelerometerModel::kKinematic && in.a1_known &&
           ctx.a1_earth[0] * ctx.a1_earth[0] + ctx.a1_earth[2] * ctx.a1_earth[2] > av;
       if (learn_offset) {
-        // acc_heading_offset_learn (header): while the offset is learned the rows are observed,
-        // not fused, so no state absorbs their bias.
-        b->acc_heading_blind = true;
         if (heading_informative) {
           acc_offset_.observe(st.acc_offset, ya,
                               AccHeadingOffset::sensitivity(x_.segment<4>(kQuat), ctx.a1_earth), av,
@@ -697,7 +696,6 @@ double QuatRateEkf::update(const Batch& b) {
   const Vec4 d = scale_heading ? heading_direction(x_.segment<4>(kQuat)) : Vec4::Zero();
   for (int i = R::kAcc; i < R::kAcc + R::kAccDim; ++i) {
     if (!b.use[i]) continue;
-    if (b.acc_heading_blind) continue;  // learning the offset: observed, not fused (header)
     if (!scale_heading) {
       row_update(b.H.row(i), b.y[i], b.r[i], acc_q_only);
       continue;

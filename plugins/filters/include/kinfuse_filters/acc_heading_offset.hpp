@@ -13,9 +13,9 @@
 // A bias that is constant can be learned while the heading is known from elsewhere. At the start
 // of walking the relative headings are those of the still start-up (a calibrated description or
 // the exact mounting), and the gyroscopes keep them over tens of seconds to a fraction of a
-// degree. During that window the rows are fused blind to the heading (their gain along the
-// heading direction projected out, the covariance by the Joseph form), and the offset beta that
-// best explains their residual y_a, h_a(beta) = S_R^T (R_Y(-beta) E_a1 - E_g) + ..., is the
+// degree. During that window the rows are observed but not fused (fused with their heading gain
+// projected out, the inclination absorbed part of the bias through gravity), and the offset beta
+// that best explains their residual y_a, h_a(beta) = S_R^T (R_Y(-beta) E_a1 - E_g) + ..., is the
 // weighted least squares
 //     beta = sum(g . y_a / var) / sum(|g|^2 / var)
 // over the rows with heading information (horizontal |E_a1|^2 above the row variance). After
@@ -52,7 +52,7 @@ class AccHeadingOffset {
     beta_ = 0.0;
     learned_ = false;
   }
-  /// True while the window is open: the rows are fused blind to the heading and observe().
+  /// True while the window is open: the rows are not fused, only observe()d.
   bool learning(const Settings& s) const { return s.learn > 0.0 && !learned_; }
   /// One step's accelerometer residual y_a = S_a - h_a(x-) with the heading sensitivity
   /// g = dh_a/dbeta (segment frame, m/s^2 per rad) and the row variance var, over dt. Closes
@@ -95,7 +95,7 @@ template <class S>
 void AccHeadingOffset::declare(ParamTable<S>& t, Settings S::*sub, const Settings& d) {
   t.bind(param_double("acc_heading_offset_learn", d.learn, "s", 0.0, 1e4,
                       "seconds of heading-informative accelerometer rows (walking) over which "
-                      "their heading offset is learned with the rows blind to the heading, "
+                      "their heading offset is learned with the rows observed, not fused, "
                       "after which E_a1 is turned by it (soft tissue biases the rows' heading; "
                       "needs start-up headings from a calibrated or exact description); 0 = off"),
          sub, &Settings::learn);

@@ -41,8 +41,8 @@
 //    prediction error is not noise but a bias correlated with the motion (soft-tissue motion
 //    of the IMU and a1 handed on from a segment that has it).
 //  - Heading offset of the model (`acc_heading_offset_learn` T > 0, model_ekf; 0 = off, the
-//    paper): over the first T s of heading-informative accelerometer rows the rows are fused
-//    blind to the heading and the offset beta about Earth Y that explains their residual is
+//    paper): over the first T s of heading-informative accelerometer rows the rows are
+//    observed, not fused, and the offset beta about Earth Y that explains their residual is
 //    learned (AccHeadingOffset, kinfuse_filters/acc_heading_offset.hpp); then the rows use
 //    E_a1 turned by -beta. Soft tissue biases the rows' heading by a constant; the offset keeps
 //    the start-up's relative heading instead (magnetometer-free chains).
@@ -250,7 +250,6 @@ class QuatRateEkf : public Filter, public OrientationCorrectable, public Heading
     bool use_heading = false;               ///< the heading row (mag_update = heading)
     double y_heading = 0.0, r_heading = 1.0;
     CoreRow H_heading = CoreRow::Zero();
-    bool acc_heading_blind = false;  ///< learning the offset: acc rows observed, not fused
     MeasurementContext ctx;
   };
 
