@@ -50,6 +50,8 @@ class AccHeadingOffset {
   void reset() {
     num_ = den_ = seconds_ = 0.0;
     beta_ = 0.0;
+    cos_ = 1.0;
+    sin_ = 0.0;
     learned_ = false;
   }
   /// True while the window is open: the rows are not fused, only observe()d.
@@ -66,6 +68,8 @@ class AccHeadingOffset {
     learned_ = true;
     const double b = den_ > 0.0 ? num_ / den_ : 0.0;
     beta_ = std::isfinite(b) && std::abs(b) <= s.limit ? b : 0.0;
+    cos_ = std::cos(beta_);
+    sin_ = std::sin(beta_);
     return true;
   }
   /// The learned offset beta, rad (0 until the window closes, or when it was refused).
@@ -73,10 +77,9 @@ class AccHeadingOffset {
   /// E_a1 turned by -beta about Earth Y (unchanged while learning or with beta 0).
   Vec3 apply(const Vec3& a1_earth) const {
     if (beta_ == 0.0) return a1_earth;
-    const double c = std::cos(beta_), sn = std::sin(beta_);
     // R_Y(-beta): x' = c x - s z, z' = s x + c z (the inverse of exp(beta e_Y)).
-    return Vec3(c * a1_earth[0] - sn * a1_earth[2], a1_earth[1],
-                sn * a1_earth[0] + c * a1_earth[2]);
+    return Vec3(cos_ * a1_earth[0] - sin_ * a1_earth[2], a1_earth[1],
+                sin_ * a1_earth[0] + cos_ * a1_earth[2]);
   }
   /// dh_a/dbeta at beta = 0 for the rows' model S_R^T R_Y(-beta) E_a1: -S_R^T (e_y x E_a1),
   /// with q the prior (any norm).
@@ -88,6 +91,7 @@ class AccHeadingOffset {
   double num_ = 0.0, den_ = 0.0;  // sums of g.y/var and |g|^2/var over the window
   double seconds_ = 0.0;          // heading-informative row time in the window, s
   double beta_ = 0.0;             // the frozen offset, rad
+  double cos_ = 1.0, sin_ = 0.0;  // cos and sin of beta, formed once when it is frozen
   bool learned_ = false;
 };
 
