@@ -11,6 +11,7 @@
 
 #include "kinfuse/params.hpp"
 #include "kinfuse_csv/csv_driver.hpp"
+#include "wide_recording.hpp"
 
 namespace {
 
@@ -51,23 +52,10 @@ BENCHMARK(read_shared)
 
 /// Writes a recording of `imus` IMUs with a header of 7 * imus + 1 columns; returns its path.
 std::filesystem::path wide_recording(long imus) {
-  std::string header = "t_s", row = "0";
-  for (long i = 0; i < imus; ++i) {
-    const std::string n = std::to_string(i);
-    for (const char* q : {"gyr", "acc"}) {
-      for (const char* a : {"x", "y", "z"}) {
-        header.append(",s").append(n).append("_").append(q).append("_").append(a);
-        header.append(q[0] == 'g' ? "_rad_s" : "_m_s2");
-        row.append(",0");
-      }
-    }
-    header.append(",extra").append(n);
-    row.append(",0");
-  }
   const auto path =
       std::filesystem::temp_directory_path() /
       ("kinfuse_bench_csv_" + std::to_string(::getpid()) + "_" + std::to_string(imus) + ".csv");
-  std::ofstream(path, std::ios::binary) << header << "\n" << row << "\n";
+  std::ofstream(path, std::ios::binary) << kinfuse::csv::testing::wide_recording_text(imus);
   return path;
 }
 

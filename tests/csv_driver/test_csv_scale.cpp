@@ -7,35 +7,18 @@
 
 #include "csv_test_util.hpp"
 #include "kinfuse/errors.hpp"
+#include "wide_recording.hpp"
 
 namespace kinfuse::csv {
 namespace {
 
 using testing::make_driver;
 using testing::TempFile;
-
-/// A header of `imus` IMUs (9 columns each) and as many unrecognised columns, then one row.
-std::string wide_recording(int imus) {
-  std::string header = "t_s", row = "0";
-  for (int i = 0; i < imus; ++i) {
-    // Appended piecewise: g++ 12 -O3 misfires -Wrestrict on "literal" + std::string.
-    const std::string n = std::to_string(i);
-    for (const char* q : {"gyr", "acc"}) {
-      for (const char* a : {"x", "y", "z"}) {
-        header.append(",s").append(n).append("_").append(q).append("_").append(a);
-        header.append(q[0] == 'g' ? "_rad_s" : "_m_s2");
-        row.append(",0");
-      }
-    }
-    header.append(",extra").append(n);
-    row.append(",0");
-  }
-  return header + "\n" + row + "\n";
-}
+using testing::wide_recording_text;
 
 // The time this takes, against the width, is bench/csv (linear).
 TEST(CsvScale, HeaderOf200000ColumnsOpensWithEveryImuAndEveryOtherColumnFound) {
-  const TempFile file(wide_recording(200000 / 7));  // 28571 IMUs: 200,000 columns
+  const TempFile file(wide_recording_text(200000 / 7));  // 28571 IMUs: 200,000 columns
   CsvDriver driver = make_driver();
   driver.open(file.path());
   ASSERT_EQ(driver.layout().imu_sources.size(), 28571u);
@@ -44,7 +27,7 @@ TEST(CsvScale, HeaderOf200000ColumnsOpensWithEveryImuAndEveryOtherColumnFound) {
 }
 
 TEST(CsvScale, DuplicateColumnAmongManyIsStillNamed) {
-  std::string text = wide_recording(3000);
+  std::string text = wide_recording_text(3000);
   text.insert(text.find('\n'), std::string(",s17_gyr_y_rad_s"));
   const TempFile file(text);
   CsvDriver driver = make_driver();
