@@ -67,6 +67,8 @@ struct Case {
   Vec3 gyro_bias = Vec3::Zero();  ///< rad/s, not in the start-up
   double gyro_noise = 0.0;        ///< rad/s per sample
   double mag_noise = 0.0;         ///< uT per sample and axis
+  double silent_from = 1e9;       ///< s: segment s0's IMU sends nothing from here ...
+  double silent_until = -1.0;     ///< ... until here (a sensor that stops and comes back)
 };
 
 double field_heading(const Case& c, double t) {
@@ -83,12 +85,14 @@ double field_heading(const Case& c, double t) {
 }
 
 struct Result {
-  double heading_max = 0.0;      ///< worst heading error of either segment after 5 s, rad
-  double inclination_max = 0.0;  ///< worst inclination error of either segment after 5 s, rad
-  double heading_last = 0.0;     ///< at the end, rad
-  double used = 0.0;             ///< share of the segment-steps whose field was used (after 5 s)
-  double used_in_turn = 0.0;     ///< the same from the turn's start to 2 s after its end
-  int withheld_runs = 0;         ///< times a used field was withheld again (after 5 s)
+  double heading_max = 0.0;       ///< worst heading error of either segment after 5 s, rad
+  double inclination_max = 0.0;   ///< worst inclination error of either segment after 5 s, rad
+  double heading_last = 0.0;      ///< at the end, rad
+  double inclination_last = 0.0;  ///< at the end, rad
+  double used_last = 0.0;         ///< share of the segment-steps whose field was used, last 5 s
+  double used = 0.0;              ///< share of the segment-steps whose field was used (after 5 s)
+  double used_in_turn = 0.0;      ///< the same from the turn's start to 2 s after its end
+  int withheld_runs = 0;          ///< times a used field was withheld again (after 5 s)
 };
 
 double angle_between_vectors(const Vec3& a, const Vec3& b) {
@@ -148,6 +152,9 @@ Result run(const std::string& mag, const Case& c) {
           [&](double x) { return Vec3(turned(x) * test::imu_position(m, k, x)); }, time);
       s.acc = rotate_inverse(q, a - gravity_earth());
       s.mag = rotate_inverse(q, b) + noise(c.mag_noise);
+      if (k == 0 && time >= c.silent_from && time < c.silent_until) {
+        s.gyr = s.acc = s.mag = Vec3(kMissing, kMissing, kMissing);
+      }
     }
   };
   fill(0.0);
@@ -160,7 +167,7 @@ Result run(const std::string& mag, const Case& c) {
   }
   chain.initialise(periods, -kDt);
   Result r;
-  int used = 0, counted = 0, used_turn = 0, counted_turn = 0;
+  int used = 0, counted = 0, used_turn = 0, counted_turn = 0, used_last = 0, counted_last = 0;
   std::uint8_t last[2] = {0, 0};
   const int steps = static_cast<int>(c.seconds / kDt);
   for (int i = 0; i <= steps; ++i) {
@@ -183,10 +190,20 @@ Result run(const std::string& mag, const Case& c) {
         ++counted_turn;
       }
       last[k] = out.mag_used[k];
-      if (i == steps) r.heading_last = std::max(r.heading_last, e);
+      if (time > c.seconds - 5.0) {
+        used_last += out.mag_used[k];
+        ++counted_last;
+      }
+      if (i == steps) {
+        r.heading_last = std::max(r.heading_last, e);
+        const Vec3 up = rotate_inverse(out.segments[k].q, Vec3::UnitY());
+        const Vec3 up_true = rotate_inverse(truth(k, time), Vec3::UnitY());
+        r.inclination_last = std::max(r.inclination_last, angle_between_vectors(up, up_true));
+      }
     }
   }
   r.used = counted > 0 ? static_cast<double>(used) / counted : 0.0;
+  r.used_last = counted_last > 0 ? static_cast<double>(used_last) / counted_last : 0.0;
   r.used_in_turn = counted_turn > 0 ? static_cast<double>(used_turn) / counted_turn : 0.0;
   return r;
 }
@@ -268,6 +285,22 @@ TEST(MagnetometerConsistency, FalseAlarmsInACleanFieldAreRarerThanOneInTenMinute
   const Result aut = run("auto", c);
   EXPECT_EQ(aut.withheld_runs, 0);
   EXPECT_GT(aut.used, 0.995);
+}
+
+TEST(MagnetometerConsistency, SensorSilentForTwoSecondsComesBackAndReacquiresItsField) {
+  // The swinging knee in a clean field, the shank's IMU silent from 20 to 22 s (no gyroscope,
+  // accelerometer or field): its filter only coasts through the gap, so the shank comes back
+  // with an orientation that no reference test can judge. It starts again from its first sample
+  // back and re-acquires its field: at the end both segments' headings and inclinations are
+  // within a degree and every field is in use again.
+  Case c;
+  c.seconds = 40.0;
+  c.silent_from = 20.0;
+  c.silent_until = 22.0;
+  const Result aut = run("auto", c);
+  EXPECT_LT(aut.heading_last, 1.0 * kDeg);
+  EXPECT_LT(aut.inclination_last, 1.0 * kDeg);
+  EXPECT_GT(aut.used_last, 0.99);
 }
 
 }  // namespace

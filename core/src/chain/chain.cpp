@@ -19,6 +19,10 @@ namespace {
 
 /// A segment's `magnetometer:` (topology.hpp).
 constexpr std::uint8_t kMagUse = 0, kMagOff = 1, kMagAuto = 2;
+/// s: a gyroscope missing this long restarts the segment's filter when it comes back (a filter
+/// coasting on its last rate and rate derivative is tens of degrees off after a quarter second
+/// of walking; single lost samples are bridged).
+constexpr double kSilentRestart = 0.25;
 
 std::string where_of(const std::string& where) {
   return where.empty() ? "" : " (" + where + ")";
@@ -139,6 +143,8 @@ struct Chain::Impl {
   std::vector<std::size_t> restarts;  ///< per segment: its guard's restarts the gauge has seen
   std::vector<std::uint8_t> mag_reference;  ///< per segment: one of the trusted (reference)
   std::vector<Vec3> mag_bias;  ///< per segment: gyroscope bias of the consistency test, S frame
+  std::vector<std::size_t> mag_restarts;  ///< per segment: its guard's restarts the gate has seen
+  std::vector<double> silent;  ///< per segment: s its gyroscope has been missing, up to now
   MagGateSettings mag_settings;
   MagReference mag_ref;                      ///< the trusted segments' Earth field at start-up
   std::vector<std::size_t> candidates;       ///< segment index of each root candidate
@@ -454,6 +460,11 @@ void Chain::Impl::step_segment(const WalkStep& w, const Frame& frame, double dt)
     // advanced by this sample's rate. The filter's covariance is read every
     // covariance_interval (it changes slowly).
     MagGateState& g = mag_gates[s];
+    if (guards[s].reinitialisations() != mag_restarts[s]) {
+      // A restarted filter's orientation is its own start-up from one sample: re-acquire.
+      mag_restarts[s] = guards[s].reinitialisations();
+      mag_gate_lose(&g);
+    }
     g.since_covariance -= dt;
     if (g.since_covariance < 0.0) {
       g.since_covariance += mag_settings.covariance_interval;
@@ -472,9 +483,12 @@ void Chain::Impl::step_segment(const WalkStep& w, const Frame& frame, double dt)
       mag_bias[s] += (1.0 - std::exp(-dt / kRestBiasTau)) * (in.gyr - mag_bias[s]);
     }
     const Vec3 rate = all_finite(in.gyr) ? Vec3(in.gyr - mag_bias[s]) : out.segments[s].omega;
-    mag_consistency_update(mag_settings, mag_ref, out.segments[s].q, rate, in.mag, dt, &g);
-    const Quat prior = advance(out.segments[s].q, in.gyr, dt);
-    if (!mag_gate_update(mag_settings, mag_ref, prior, in.mag, dt, &g)) {
+    // Both tests see the field in Earth with the prior: the last posterior advanced by it.
+    const Vec3 field_earth = all_finite(in.mag)
+                                 ? rotate(advance(out.segments[s].q, rate, dt), in.mag)
+                                 : Vec3(kMissing, kMissing, kMissing);
+    mag_consistency_update(mag_settings, mag_ref, out.segments[s].q, field_earth, in.mag, dt, &g);
+    if (!mag_gate_update(mag_settings, mag_ref, field_earth, dt, &g)) {
       in.mag = Vec3(kMissing, kMissing, kMissing);
     }
   }
@@ -506,6 +520,15 @@ void Chain::Impl::step_segment(const WalkStep& w, const Frame& frame, double dt)
   out.r1[s] = in.r1;
   const FilterFlags screened = guards[s].screen(in);  // out-of-range samples made missing
   gyr_in[s] = in.gyr;
+  // A sensor silent for longer than kSilentRestart comes back with an orientation its filter
+  // only coasted through the gap: it starts again from its first sample back (eq 13, as after
+  // a divergence), and an `auto` field is re-acquired (mag_gate.hpp).
+  if (!all_finite(in.gyr)) {
+    silent[s] += dt;
+  } else {
+    if (silent[s] >= kSilentRestart && all_finite(in.acc)) guards[s].request_restart();
+    silent[s] = 0.0;
+  }
   feed_follower(follow[s], frame);
   out.segments[s] = rt.filter->step(in);  // eq 11 (a1 into the segment frame) inside the filter
   guards[s].check(*rt.filter, out.segments[s], in, screened);  // restart a diverged filter
@@ -733,6 +756,8 @@ void Chain::Impl::start_mag_reference(const std::vector<StillPeriod>& still,
 
 void Chain::Impl::reset_after_startup(const std::vector<StillPeriod>& periods) {
   mag_bias.assign(segments.size(), Vec3::Zero());
+  mag_restarts.assign(segments.size(), 0);
+  silent.assign(segments.size(), 0.0);
   for (std::size_t s = 0; s < segments.size(); ++s) {
     mag_gates[s] = MagGateState{};  // withheld, covariance due, no sample yet
     out.mag_used[s] = mag_mode[s] == kMagUse ? 1 : 0;
@@ -755,6 +780,11 @@ void Chain::Impl::reset_after_startup(const std::vector<StillPeriod>& periods) {
     restarts.assign(segments.size(), 0);
   }
   guards.assign(segments.size(), FilterGuard{});
+  if (mag_ref.valid) {
+    for (std::size_t s = 0; s < segments.size(); ++s) {
+      if (mag_mode[s] != kMagOff) guards[s].set_earth_field(mag_ref.field);
+    }
+  }
   for (ConstraintRuntime& c : constraints) {
     c.state = HingeState{};
     JointConstraintDiagnostics& diag = out.constraints[c.joint];

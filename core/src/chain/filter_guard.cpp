@@ -1,7 +1,9 @@
 // Engine-level filter health: range screening and restart after divergence (filter_guard.hpp).
 #include "filter_guard.hpp"
 
+#include "kinfuse/kinematics.hpp"
 #include "kinfuse_core/chain.hpp"
+#include "mag_gate.hpp"
 
 #include <cmath>
 
@@ -58,6 +60,14 @@ bool FilterGuard::check(Filter& filter, SegmentEstimate& est, const FilterInput&
     still.mag = filter.uses_magnetometer() && finite3(in.mag) ? in.mag : Vec3::Constant(kMissing);
     still.gyr = Vec3::Zero();
     still.duration = in.dt;
+    if (finite3(still.mag) && finite3(earth_field_) && still.mag.cross(in.acc).norm() > 0.0) {
+      // eq 13 from this sample, turned about Earth Y into the chain's frame.
+      const Quat own = startup_orientation(in.acc, still.mag);
+      const double psi = horizontal_turn(rotate(own, still.mag), earth_field_);
+      const Quat q0 = (Quat(Eigen::AngleAxisd(psi, Vec3::UnitY())) * own).normalized();
+      still.q0 = q0;
+      still.mag = rotate_inverse(q0, earth_field_);
+    }
     try {
       filter.initialise(still);
       const SegmentEstimate& fresh = filter.estimate();

@@ -38,6 +38,19 @@ class FilterGuard {
   /// the flags. Returns true when the segment was affected (out of range or re-initialising).
   bool check(Filter& filter, SegmentEstimate& est, const FilterInput& in, FilterFlags screened);
 
+  /// The Earth field E_B the chain's headings refer to (the `magnetometer: auto` reference):
+  /// a filter that fuses a field then restarts with its heading turned into the chain's Earth
+  /// frame (the horizontal part of its field onto that of `field_earth`) and `field_earth` as its
+  /// Earth field, not in a frame of its own. NaN (the default): the filter's own eq 13.
+  void set_earth_field(const Vec3& field_earth) { earth_field_ = field_earth; }
+
+  /// Restarts the filter at the next check() as after a divergence (counted as one): for a
+  /// segment whose sensor was silent long enough that its coasted orientation means nothing.
+  void request_restart() {
+    if (!restarting_) ++reinitialisations_;
+    restarting_ = true;
+  }
+
   /// True if `est` looks like a diverged filter (non-finite, non-unit quaternion, absurd trace).
   static bool diverged(const SegmentEstimate& est);
 
@@ -48,6 +61,7 @@ class FilterGuard {
 
  private:
   SensorRanges ranges_;
+  Vec3 earth_field_{kMissing, kMissing, kMissing};
   SegmentEstimate last_good_;
   bool have_good_ = false;
   bool restarting_ = false;

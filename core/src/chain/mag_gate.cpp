@@ -39,7 +39,7 @@ struct Deviations {
 bool deviations(const MagReference& ref, const Vec3& b, Deviations* d) {
   const double n = b.norm();
   if (!(n > 0.0) || !std::isfinite(n)) return false;
-  const double h = std::hypot(b.x(), b.z());
+  const double h = std::sqrt(b.x() * b.x() + b.z() * b.z());
   // Heading about Earth Y from the reference's horizontal direction, dip, relative norm.
   d->heading =
       h > 0.0 ? std::atan2(ref.hz * b.x() - ref.hx * b.z(), ref.hx * b.x() + ref.hz * b.z()) : M_PI;
@@ -48,19 +48,27 @@ bool deviations(const MagReference& ref, const Vec3& b, Deviations* d) {
   return true;
 }
 
-/// Whether deviations `d` are inside the gates: the filter's heading and tilt variances, the
-/// sensor noise variance (relative to |B|, after any smoothing) and the model's.
-bool inside(const MagGateSettings& s, const MagReference& ref, const Deviations& d,
-            double var_heading, double var_tilt, double v_noise) {
+/// The gates for the variances (the filter's heading and tilt, the sensor noise relative to |B|
+/// after any smoothing, and the model's), before gate_max bounds the two angles.
+struct Gates {
+  double heading = 0.0, dip = 0.0, norm = 0.0;
+};
+
+Gates gates(const MagGateSettings& s, const MagReference& ref, double var_heading, double var_tilt,
+            double v_noise) {
   const double v_model = s.model_std * s.model_std;
   const double k = s.gate_sigmas;
-  const double gate_heading =
-      std::min(s.gate_max,
-               k * std::sqrt(var_heading + v_model + v_noise / (ref.horizontal * ref.horizontal)));
-  const double gate_dip = std::min(s.gate_max, k * std::sqrt(var_tilt + v_model + v_noise));
-  const double gate_norm = k * std::sqrt(s.scale_std * s.scale_std + v_noise);
-  return std::abs(d.heading) <= gate_heading && std::abs(d.dip) <= gate_dip &&
-         std::abs(d.norm) <= gate_norm;
+  Gates g;
+  g.heading = k * std::sqrt(var_heading + v_model + v_noise / (ref.horizontal * ref.horizontal));
+  g.dip = k * std::sqrt(var_tilt + v_model + v_noise);
+  g.norm = k * std::sqrt(s.scale_std * s.scale_std + v_noise);
+  return g;
+}
+
+/// Whether deviations `d` are inside the gates `g` (the angles bounded by gate_max).
+bool inside(const MagGateSettings& s, const Gates& g, const Deviations& d) {
+  return std::abs(d.heading) <= std::min(s.gate_max, g.heading) &&
+         std::abs(d.dip) <= std::min(s.gate_max, g.dip) && std::abs(d.norm) <= g.norm;
 }
 
 }  // namespace
@@ -73,12 +81,17 @@ bool mag_startup_consistent(const MagGateSettings& s, const MagReference& ref,
   return std::abs(d.heading) <= tol && std::abs(d.dip) <= tol && std::abs(d.norm) <= tol;
 }
 
-bool mag_gate_update(const MagGateSettings& s, const MagReference& ref, const Quat& q_prior,
-                     const Vec3& mag, double dt, MagGateState* st) {
-  if (!ref.valid || !all_finite(mag)) return false;
+bool mag_gate_update(const MagGateSettings& s, const MagReference& ref, const Vec3& field_earth,
+                     double dt, MagGateState* st) {
+  if (!ref.valid || !all_finite(field_earth)) return false;
   Deviations d;
-  if (!deviations(ref, rotate(q_prior, mag), &d)) return false;  // the field in Earth
+  if (!deviations(ref, field_earth, &d)) return false;
   const double a = std::min(1.0, dt / s.smooth_time);
+  // Sensor noise after the smoothing: variance share a / (2 - a) of a first-order filter.
+  const double v_noise = s.noise_rel * s.noise_rel * a / (2.0 - a);
+  const Gates g = gates(s, ref, st->var_heading, st->var_tilt, v_noise);
+  // The orientation is too uncertain for the heading and dip tests to judge the field.
+  if (!st->lost && (g.heading > s.gate_max || g.dip > s.gate_max)) mag_gate_lose(st);
   if (!st->started) {
     st->heading = d.heading;
     st->dip = d.dip;
@@ -89,10 +102,20 @@ bool mag_gate_update(const MagGateSettings& s, const MagReference& ref, const Qu
     st->dip += a * (d.dip - st->dip);
     st->norm += a * (d.norm - st->norm);
   }
-  // Sensor noise after the smoothing: variance share a / (2 - a) of a first-order filter.
   const Deviations smoothed{st->heading, st->dip, st->norm};
-  const double v_noise = s.noise_rel * s.noise_rel * a / (2.0 - a);
-  if (!st->consistent || !inside(s, ref, smoothed, st->var_heading, st->var_tilt, v_noise)) {
+  if (st->lost) {
+    // Re-acquisition: the norm alone (the one test the orientation does not enter), until the
+    // deviations are back inside the gates or reacquire_time of use has passed.
+    st->used = std::abs(smoothed.norm) <= g.norm;
+    if (st->used) st->lost_used += dt;
+    if (st->used && (inside(s, g, smoothed) || st->lost_used + 1e-9 >= s.reacquire_time)) {
+      st->lost = false;
+      st->consistent = true;  // the consistency test starts again with the next sample
+      st->drift = st->drift_smoothed = 0.0;
+    }
+    return st->used;
+  }
+  if (!st->consistent || !inside(s, g, smoothed)) {
     st->used = false;
     st->consistent_time = 0.0;
   } else if (!st->used) {
@@ -102,12 +125,20 @@ bool mag_gate_update(const MagGateSettings& s, const MagReference& ref, const Qu
   return st->used;
 }
 
+void mag_gate_lose(MagGateState* st) {
+  st->lost = true;
+  st->lost_used = 0.0;
+  st->consistent_time = 0.0;
+  st->started = false;  // the deviations are smoothed afresh from the next sample
+  ++st->losses;
+}
+
 double horizontal_turn(const Vec3& a, const Vec3& b) {
   return std::atan2(a.z() * b.x() - a.x() * b.z(), a.x() * b.x() + a.z() * b.z());
 }
 
 bool mag_consistency_update(const MagGateSettings& s, const MagReference& ref, const Quat& q_post,
-                            const Vec3& gyr, const Vec3& mag, double dt, MagGateState* st) {
+                            const Vec3& field_earth, const Vec3& mag, double dt, MagGateState* st) {
   if (!ref.valid) return st->consistent;
   if (!all_finite(mag)) {  // a gap: the test starts again with the next sample
     st->last_mag = Vec3(kMissing, kMissing, kMissing);
@@ -117,8 +148,7 @@ bool mag_consistency_update(const MagGateSettings& s, const MagReference& ref, c
   if (all_finite(st->last_mag)) {
     // What the gyroscope does not explain of the field's heading change over this step.
     const Vec3 before = rotate(q_post, st->last_mag);
-    const Vec3 after = rotate(advance(q_post, gyr, dt), mag);
-    const double step = horizontal_turn(before, after);
+    const double step = horizontal_turn(before, field_earth);
     const double w = std::max(dt, s.consistency_window);
     const double a = std::min(1.0, dt / s.smooth_time);
     st->drift = (1.0 - dt / w) * st->drift + step;

@@ -17,7 +17,19 @@
 // `consistency_sigmas` of what gyro noise, the residual gyro bias, field noise and the
 // posterior's tilt error can produce (docs/design/magnetometer-body-heading.md gives the
 // variance and the false-alarm rate).
+//
+// Re-acquisition: the reference tests judge the field with the segment's own orientation, so
+// they only mean something while that orientation is known to better than the gates. When the
+// filter's own heading or tilt uncertainty (3 sigma) exceeds `gate_max` (a sensor that stopped
+// and came back, a filter restarted, a heading propagated by the gyroscope alone for long), or
+// the engine marks the segment lost (mag_gate_lose()), the segment is lost: its field is then
+// handed on whenever its norm agrees with the reference (the one test that does not depend on
+// the orientation), so the filter takes heading and inclination from it again, until its
+// deviations from the reference are back inside the gates or `reacquire_time` of use has
+// passed. The normal tests, and a fresh consistency test, take over from there.
 #pragma once
+
+#include <cstddef>
 
 #include "kinfuse/types.hpp"
 
@@ -44,6 +56,8 @@ struct MagGateSettings {
   double gyro_noise = 0.3 * M_PI / 180;         ///< rad/s per sample: gyroscope white noise
   double gyro_bias_std = 0.3 * M_PI / 180;      ///< rad/s: residual bias after the start-up mean
   double consistency_floor = 0.5 * M_PI / 180;  ///< rad: smallest sigma (model error)
+  // Re-acquisition.
+  double reacquire_time = 3.0;  ///< s: the longest a lost segment's field is used untested
 };
 
 /// The Earth field the trusted segments saw at start-up (in the chain's common Earth frame).
@@ -76,25 +90,36 @@ struct MagGateState {
   double drift_smoothed = 0.0;  ///< the same smoothed over smooth_time, rad
   double drift_sigma = 0.0;     ///< its standard deviation for a homogeneous field, rad
   bool consistent = true;       ///< the last decision of the consistency test
+  // Re-acquisition.
+  bool lost = false;       ///< the orientation is too uncertain for the reference tests
+  double lost_used = 0.0;  ///< s the field has been used while lost
+  std::size_t losses = 0;  ///< times the segment was lost (diagnostics, tests)
 };
 
-/// Tests one field sample `mag` (segment frame) with the prior orientation `q_prior` (E_q) and
+/// Marks the segment lost (its filter restarted, its sensor came back after a gap): the field
+/// is re-acquired as described in the header comment. No allocation.
+void mag_gate_lose(MagGateState* state);
+
+/// Tests one field sample, `field_earth` = the segment-frame sample rotated to Earth with the
+/// prior orientation E_q (the last posterior advanced by this sample's rate, advance()), and
 /// updates `state`; returns whether the sample may be handed to the filter: inside the gates
-/// and consistent (state->consistent, from mag_consistency_update() of the same sample). A
-/// non-finite sample leaves the state unchanged (returns false: there is nothing to hand on).
+/// and consistent (state->consistent, from mag_consistency_update() of the same sample), or,
+/// while the segment is lost (re-acquisition, header comment), with a norm inside the norm gate.
+/// A non-finite sample leaves the state unchanged (returns false: there is nothing to hand on).
 /// No allocation.
-bool mag_gate_update(const MagGateSettings& s, const MagReference& ref, const Quat& q_prior,
-                     const Vec3& mag, double dt, MagGateState* state);
+bool mag_gate_update(const MagGateSettings& s, const MagReference& ref, const Vec3& field_earth,
+                     double dt, MagGateState* state);
 
 /// The heading-consistency test of one sample: `q_post` is the segment's last posterior (after
-/// the constraints and any heading shift), `gyr` this sample's segment-frame rate without the
-/// bias. The heading change of the field in Earth from the last sample (seen with q_post) to
-/// this one (seen with q_post advanced by gyr) is what the gyroscope does not explain; its
-/// windowed sum is tested against its standard deviation, with the filter's tilt variance
-/// state->var_tilt. Sets and returns state->consistent (true while there is no history yet).
-/// No allocation.
+/// the constraints and any heading shift), `field_earth` this sample `mag` (segment frame)
+/// rotated to Earth with q_post advanced by this sample's rate without the bias (the prior of
+/// mag_gate_update()). The heading change of the field in Earth from the last sample (seen with
+/// q_post) to this one is what the gyroscope does not explain; its windowed sum is tested
+/// against its standard deviation, with the filter's tilt variance state->var_tilt. Sets and
+/// returns state->consistent (true while there is no history yet). No allocation.
 bool mag_consistency_update(const MagGateSettings& s, const MagReference& ref, const Quat& q_post,
-                            const Vec3& gyr, const Vec3& mag, double dt, MagGateState* state);
+                            const Vec3& field_earth, const Vec3& mag, double dt,
+                            MagGateState* state);
 
 /// The angle about Earth +Y that turns the horizontal part of `a` onto that of `b`, rad.
 double horizontal_turn(const Vec3& a, const Vec3& b);
