@@ -46,3 +46,9 @@ add_dependencies(test_input_check kinfuse kinfuse_segments kinfuse_filters kinfu
 kinfuse_warnings(test_input_check)
 target_compile_options(test_input_check PRIVATE -Wno-restrict)
 gtest_discover_tests(test_input_check DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${kinfuse_timeout_300})
+
+# The joint-centre check of the input check on an exact two-segment motion.
+add_executable(test_joint_centre_check test_joint_centre_check.cpp)
+target_link_libraries(test_joint_centre_check PRIVATE kinfuse_eval GTest::gtest_main)
+kinfuse_warnings(test_joint_centre_check)
+gtest_discover_tests(test_joint_centre_check DISCOVERY_TIMEOUT 60 PROPERTIES LABELS quick)

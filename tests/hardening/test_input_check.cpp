@@ -3,9 +3,9 @@
 // column changed, a description from elsewhere), run by `kinfuse run`, `kinfuse calibrate` and
 // `kinfuse compare`; each mistake gives a warning naming the cause, the source or segment and the
 // evidence. The same for the sign of one sensor axis flipped (a walk's gyroscope and magnetometer
-// axes, a shank's horizontal accelerometer axes; every axis of an IMU turning slowly, where the
-// accelerometer shows gravity) and for the
-// unit and time checks without a magnetometer. The clean walks, the shipped configs and the real
+// axes, a shank's, thigh's or foot's horizontal accelerometer axes; every axis of an IMU turning
+// slowly, where the accelerometer shows gravity) and for the unit and time checks without a
+// magnetometer. The clean walks, the shipped configs and the real
 // recordings of ../shared/data (with and without their magnetometer columns) give none.
 #include <gtest/gtest.h>
 
@@ -517,6 +517,35 @@ TEST_F(InputCheckCli, FlippedHorizontalShankAccelerometerAxisOfAWalkIsNamed) {
     }
 }
 
+// One horizontal accelerometer axis of a thigh or a foot flipped in a walk without magnetometer:
+// named from the joint centres (the specific force moved to the hip, knee or ankle from both
+// sides' IMUs has one norm), with the segment, the column and the joints in the message.
+TEST_F(InputCheckCli, FlippedHorizontalThighOrFootAccelerometerAxisOfAWalkIsNamed) {
+  for (const std::string column :
+       {"r_thigh_acc_x", "l_thigh_acc_z", "l_foot_acc_x", "r_foot_acc_z"}) {
+    const std::string err = run(mistake("joint_flip_" + column, [&](Table& t) {
+      t.drop("_mag_");
+      t.scale(column, -1.0);
+    }));
+    const std::string segment = column.substr(0, column.size() - 6);
+    EXPECT_TRUE(has(err, "segment '" + segment + "'")) << err;
+    EXPECT_TRUE(has(err, "IMU '" + segment + "' (" + column + "_*): the sign of " + column +
+                             " is flipped, the IMU's axes no longer form a right-handed frame"))
+        << column << ": " << err;
+    EXPECT_TRUE(has(err, "has one norm from both sides")) << err;
+    EXPECT_TRUE(has(
+        err, segment.substr(0, 2) + (segment.find("foot") != std::string::npos ? "ankle" : "hip")))
+        << err;
+    EXPECT_TRUE(has(err, " with " + column + " negated (")) << err;
+    // No other column is named.
+    std::istringstream lines(err);
+    for (std::string line; std::getline(lines, line);)
+      if (has(line, "the sign of ")) {
+        EXPECT_TRUE(has(line, "the sign of " + column + " ")) << line;
+      }
+  }
+}
+
 // Clean walks with the IMUs 10 deg and 3 cm from their described mounting, with and without
 // soft-tissue motion: the pivot's turns name no axis.
 TEST_F(InputCheckCli, CleanWalksWithMountingErrorsNameNoFlippedAxis) {
@@ -564,6 +593,20 @@ TEST_F(InputCheckCli, UnitsWithoutMagnetometerAreNamed) {
   }));
   EXPECT_TRUE(has(acc, "IMU 'hat': standing |acc| 1.01 (hat_acc_*)")) << acc;
   EXPECT_EQ(input_warning(run(mistake("nomag_clean", [](Table& t) { t.drop("_mag_"); }))), "");
+}
+
+// A walk without magnetometer whose time column runs 20 % slow or fast: the tangential
+// acceleration at the joint centres against dw/dt from the time column names it.
+TEST_F(InputCheckCli, TimeColumnOfAWalkAtAnotherRateWithoutMagnetometerIsNamed) {
+  for (const double c : {1.2, 0.8}) {
+    const std::string err = run(mistake("nomag_time_" + std::to_string(c), [&](Table& t) {
+      t.drop("_mag_");
+      for (auto& r : t.rows) r[0] *= c;
+    }));
+    EXPECT_TRUE(has(err, "the time column runs at another rate than the data")) << c << err;
+    EXPECT_TRUE(has(err, "tangential acceleration at the joint centres")) << err;
+  }
+  EXPECT_EQ(input_warning(run(mistake("nomag_time_clean", [](Table& t) { t.drop("_mag_"); }))), "");
 }
 
 TEST_F(InputCheckCli, TimeColumnAtAnotherRateWithoutMagnetometerIsNamed) {

@@ -127,6 +127,14 @@ def test_time_column_at_another_rate_is_named(frame, desc):
     assert "the time column runs at another rate than the data" in w
 
 
+def test_time_column_of_a_walk_without_magnetometer_at_another_rate_is_named(frame, desc):
+    data = frame[[c for c in frame.columns if "_mag_" not in c]].copy()
+    data["t_s"] *= 0.8
+    w = _one(_warnings(LOWER_BODY, data, description=desc, name="fast"),
+             r"^fast: the accelerometers' tangential acceleration at the joint centres")
+    assert "the time column runs at another rate than the data" in w
+
+
 def test_gap_of_an_hour_is_named(frame, desc):
     data = frame.copy()
     data.loc[len(data) // 2:, "t_s"] += 3600.0
@@ -141,6 +149,17 @@ def test_flipped_vertical_accelerometer_axis_is_named(frame, desc):
     data["r_shank_acc_y_m_s2"] *= -1.0
     w = _one(_warnings(LOWER_BODY, data, description=desc), r"^segment 'r_shank'")
     assert "its accelerometer's sign is flipped (r_shank_acc_y" in w
+
+
+def test_flipped_horizontal_thigh_or_foot_accelerometer_axis_is_named(frame, desc):
+    for column in ("r_thigh_acc_x_m_s2", "l_foot_acc_z_m_s2"):
+        data = frame[[c for c in frame.columns if "_mag_" not in c]].copy()
+        data[column] *= -1.0
+        name = column[:-len("_m_s2")]
+        segment = name[:-len("_acc_x")]
+        w = _one(_warnings(LOWER_BODY, data, description=desc),
+                 rf"IMU '{segment}' \({name}_\*\): the sign of {name} is flipped")
+        assert "has one norm from both sides" in w
 
 
 def test_flipped_gyroscope_axis_is_named(frame, desc):

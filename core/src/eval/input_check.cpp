@@ -26,6 +26,14 @@ constexpr const char* kHypothesis[4] = {"", "x", "y", "z"};
 constexpr std::size_t kPivotBlocks = 80;  // pairs of 0.1 s blocks at a still pivot
 constexpr double kPivotRatio = 1.4;       // a flip explains the pivot's turns this much better
 constexpr double kStillFoot = 1.0;  // rad/s, a foot IMU below it: the foot flat, its ankle still
+// The joint centres: a flipped axis leaves this many times the residual of the axis negated back
+// (clean walks with mounting errors and soft tissue: at most 1.1), and at least this much more.
+constexpr double kJointRatio = 1.5;
+constexpr double kJointFloor = 0.005;  // (m/s^2)^2
+// The scale of dw/dt fitted at the joint centres beyond which the time column is at another rate
+// (clean walks: 0.99-1.05).
+constexpr double kJointRateHigh = 1.12;
+constexpr double kJointRateLow = 0.9;
 
 bool contains(std::string_view s, std::string_view what) {
   return s.find(what) != std::string_view::npos;
@@ -310,6 +318,23 @@ InputCheck::InputCheck(const Topology& topology, const RecordingLayout& layout,
       break;
     }
   }
+  // The joint centres seen from both sides.
+  std::vector<JointCentreCheck::JointIn> centres;
+  for (const JointSpec& j : topology.joints) {
+    const int p = segment_of(j.proximal), d = segment_of(j.distal);
+    if (p < 0 || d < 0) continue;
+    const Segment& sp = segments_[static_cast<std::size_t>(p)];
+    const Segment& sd = segments_[static_cast<std::size_t>(d)];
+    if (sp.imu < 0 || sd.imu < 0 || sp.imu == sd.imu) continue;
+    const std::optional<Vec3> op =
+        point_of(topology.segments[static_cast<std::size_t>(p)].model_params, j.name);
+    const std::optional<Vec3> od =
+        point_of(topology.segments[static_cast<std::size_t>(d)].model_params, j.name);
+    if (!op || !od) continue;
+    centres.push_back({j.name, static_cast<std::size_t>(sp.imu), static_cast<std::size_t>(sd.imu),
+                       sp.q_si.conjugate() * *op, sd.q_si.conjugate() * *od});
+  }
+  if (!centres.empty()) joint_centres_.emplace(std::move(centres), imus_.size());
 }
 
 void InputCheck::expect_recording(std::string description_text, std::string description_name) {
@@ -429,6 +454,7 @@ void InputCheck::close_block(Imu& m) {
 
 void InputCheck::add(const Frame& f) {
   fingerprint_.add(f);
+  if (joint_centres_) joint_centres_->add(f);
   const bool first = frames_ == 0;
   const double dt = first ? 0.0 : f.t - t_prev_;
   if (first) {
@@ -691,6 +717,27 @@ InputCheck::Flip InputCheck::flip_of(std::size_t i) const {
                     fmt(acc.c_second) + ": the accelerometer alone cannot tell them apart)";
     return f;
   }
+  // The magnetometer or the joints (rates with the neighbours') clear the gyroscope as recorded.
+  bool gyro_cleared = mag.follows;
+  for (const Joint& j : joints_) {
+    const double c = correlation(j);
+    if (std::isfinite(c) && c > 0.2 &&
+        (segments_[static_cast<std::size_t>(j.proximal)].imu == static_cast<int>(i) ||
+         segments_[static_cast<std::size_t>(j.distal)].imu == static_cast<int>(i)))
+      gyro_cleared = true;
+  }
+  f = pivot_flip(i, gyro_cleared);
+  if (f.sensor >= 0) return f;
+  return joint_flip(i, gyro_cleared);
+}
+
+InputCheck::Flip InputCheck::pivot_flip(std::size_t i, bool gyro_cleared) const {
+  const Imu& m = imus_[i];
+  const std::string& src = imu_names_[i];
+  auto column = [&](int sensor, int axis) {
+    return src + (sensor == 0 ? "_acc_" : sensor == 1 ? "_mag_" : "_gyr_") + kAxisName[axis];
+  };
+  Flip f;
   if (m.pivot < 0) return f;
   // The gravity direction at the pivot (walking: the accelerometer alone carries the segment's
   // own acceleration). The gyroscope's units are checked elsewhere, so the prediction's slope
@@ -702,15 +749,6 @@ InputCheck::Flip InputCheck::flip_of(std::size_t i) const {
   const PivotTurns& t = m.pivot_turns;
   const double u_rec = t.unexplained(0);
   if (!std::isfinite(u_rec)) return f;
-  // The magnetometer or the joints (rates with the neighbours') clear the gyroscope as recorded.
-  bool gyro_cleared = mag.follows;
-  for (const Joint& j : joints_) {
-    const double c = correlation(j);
-    if (std::isfinite(c) && c > 0.2 &&
-        (segments_[static_cast<std::size_t>(j.proximal)].imu == static_cast<int>(i) ||
-         segments_[static_cast<std::size_t>(j.distal)].imu == static_cast<int>(i)))
-      gyro_cleared = true;
-  }
   int best = 0, second = 0;
   double u_best = u_rec, u_second = kNaN;
   for (int h = 1; h < kHypotheses; ++h) {
@@ -755,6 +793,64 @@ InputCheck::Flip InputCheck::flip_of(std::size_t i) const {
   return f;
 }
 
+double InputCheck::joint_best(std::size_t i, bool gyro_cleared, int& best) const {
+  best = 0;
+  if (!joint_centres_) return kNaN;
+  const JointCentreCheck& jc = *joint_centres_;
+  const double c_rec = jc.cost(i, 0);
+  if (!std::isfinite(c_rec)) return kNaN;
+  double c_best = c_rec;
+  for (int h = 1; h < JointCentreCheck::kHypotheses; ++h) {
+    if (h >= 4 && gyro_cleared) continue;
+    const double c = jc.cost(i, h);
+    if (std::isfinite(c) && c < c_best) best = h, c_best = c;
+  }
+  return c_best;
+}
+
+InputCheck::Flip InputCheck::joint_flip(std::size_t i, bool gyro_cleared) const {
+  Flip f;
+  if (!joint_centres_) return f;
+  const JointCentreCheck& jc = *joint_centres_;
+  const double c_rec = jc.cost(i, 0);
+  // The best hypothesis of this IMU's axes: an accelerometer axis, or a gyroscope axis where
+  // neither the magnetometer nor the joints' rates clear the gyroscope (then nothing is said
+  // here: the rate checks name a gyroscope).
+  int best = 0;
+  const double c_best = joint_best(i, gyro_cleared, best);
+  if (best < 1 || best > 3 || !(c_best * kJointRatio <= c_rec) || !(c_rec - c_best >= kJointFloor))
+    return f;
+  // A flipped axis raises its neighbours' residuals too (at the joints they share), though no
+  // hypothesis of theirs removes it: where a neighbour's best hypothesis explains more, it is
+  // the neighbour's (each judged with its gyroscope as recorded).
+  const double ratio = c_rec / c_best;
+  for (std::size_t j = 0; j < jc.joints(); ++j) {
+    const JointCentreCheck::JointIn& in = jc.joint(j);
+    if (in.proximal_imu != i && in.distal_imu != i) continue;
+    const std::size_t k = in.proximal_imu == i ? in.distal_imu : in.proximal_imu;
+    int kb = 0;
+    const double kc = joint_best(k, true, kb);
+    if (kb >= 1 && kb <= 3 && std::isfinite(kc) && jc.cost(k, 0) / kc > ratio) return f;
+  }
+  const std::string& src = imu_names_[i];
+  const int axis = best - 1;
+  std::string others;
+  for (int h = 1; h <= 3; ++h)
+    if (h != best)
+      others += (others.empty() ? "" : ", ") + src + "_acc_" + kAxisName[h - 1] + " " +
+                fmt(jc.cost(i, h), 3);
+  f.sensor = 0;
+  f.axis = axis;
+  f.from_turns = false;
+  f.evidence = "at the " + jc.joints_of(i) + " the norms from both sides differ by " +
+               fmt(c_rec, 3) +
+               " (m/s^2)^2 (mean square per 0.05 s block, lever arms and the scale "
+               "of dw/dt fitted) as recorded, by " +
+               fmt(c_best, 3) + " with " + src + "_acc_" + kAxisName[axis] + " negated (" + others +
+               " with the other axes negated; " + std::to_string(jc.blocks_of(i)) + " blocks)";
+  return f;
+}
+
 std::string InputCheck::flip_warning(std::size_t i, const Flip& f) const {
   const std::string& src = imu_names_[i];
   std::string who;
@@ -768,11 +864,16 @@ std::string InputCheck::flip_warning(std::size_t i, const Flip& f) const {
   const char* other = f.sensor != 2        ? "its gyroscope"
                       : imus_[i].n_mag > 0 ? "its accelerometer and magnetometer"
                                            : "its accelerometer";
+  const char* physics =
+      f.from_turns
+          ? "the gyroscope predicts how a world-fixed direction turns in the IMU (dv/dt = v x w), "
+            "and "
+          : "the specific force moved from two IMUs to the joint centre between their segments "
+            "(f + dw/dt x o + w x (w x o), o the IMU -> centre) has one norm from both sides, "
+            "and ";
   return who + "IMU '" + src + "' (" + column + "_*): the sign of " + column +
-         " is flipped, the IMU's axes no longer form a right-handed frame with " + other +
-         ": the gyroscope predicts how a world-fixed direction turns in the IMU (dv/dt = v x w), "
-         "and " +
-         f.evidence + "; negate the column (or correct the driver's axis map)";
+         " is flipped, the IMU's axes no longer form a right-handed frame with " + other + ": " +
+         physics + f.evidence + "; negate the column (or correct the driver's axis map)";
 }
 
 InputCheck::Standing InputCheck::standing(std::size_t i) const {
@@ -986,7 +1087,42 @@ bool InputCheck::gravity_warning(std::vector<std::string>& w, std::size_t i, con
   return false;
 }
 
-void InputCheck::rate_warning(std::vector<std::string>& w, std::vector<double> rate_slopes,
+void InputCheck::joint_rate_warning(std::vector<std::string>& w) const {
+  if (!joint_centres_) return;
+  const JointCentreCheck& jc = *joint_centres_;
+  const double s = jc.time_scale();
+  if (!std::isfinite(s) || !((s >= kJointRateHigh && s < 3.0) || (s <= kJointRateLow && s > 0.3)))
+    return;
+  // Most joints on their own agree.
+  std::size_t judged = 0, agree = 0;
+  double lo = kNaN, hi = kNaN;
+  std::string names;
+  for (std::size_t j = 0; j < jc.joints(); ++j) {
+    const double sj = jc.time_scale(j);
+    if (!std::isfinite(sj)) continue;
+    ++judged;
+    if ((s > 1.0 && sj > 1.05) || (s < 1.0 && sj < 0.95)) ++agree;
+    lo = std::isfinite(lo) ? std::min(lo, sj) : sj;
+    hi = std::isfinite(hi) ? std::max(hi, sj) : sj;
+    names += (names.empty() ? "" : ", ") + jc.joint(j).name;
+  }
+  if (2 * agree < judged + 1) return;
+  const double mean_step = this->mean_step();
+  w.push_back(recording_ + ": the accelerometers' tangential acceleration at the joint centres (" +
+              names +
+              "; the specific force moved from both sides' IMUs to a centre, f + dw/dt x o + "
+              "w x (w x o), has one norm) is " +
+              fmt(s) +
+              " times the gyroscopes' dw/dt x o with dw/dt from the time column (each "
+              "joint " +
+              fmt(lo) + "-" + fmt(hi) +
+              "; 1 when the time column is right: the centripetal term w x (w x o) needs no "
+              "time): the time column runs at another rate than the data (its steps of " +
+              fmt(1000.0 * mean_step, 2) + " ms would be about " + fmt(1000.0 * mean_step / s, 2) +
+              " ms); check the sample rate the time column was made with");
+}
+
+bool InputCheck::rate_warning(std::vector<std::string>& w, std::vector<double> rate_slopes,
                               std::size_t from_acc) const {
   const std::size_t rate_imus = rate_slopes.size();
   const double mean_step = this->mean_step();
@@ -995,7 +1131,7 @@ void InputCheck::rate_warning(std::vector<std::string>& w, std::vector<double> r
     const double med = rate_slopes[rate_slopes.size() / 2];
     const double lo = rate_slopes.front(), hi = rate_slopes.back();
     const bool off = (med > 1.18 && med < 1.8) || (med > 0.5 && med < 0.9);
-    if (off && hi / lo < 1.25)
+    if (off && hi / lo < 1.25) {
       w.push_back(
           recording_ + ": every IMU's gyroscope turns " + fmt(1.0 / med) + " times as far as its " +
           (from_acc == 0           ? "magnetometer shows"
@@ -1005,7 +1141,10 @@ void InputCheck::rate_warning(std::vector<std::string>& w, std::vector<double> r
           "): the time column runs at another rate than the data (its steps of " +
           fmt(1000.0 * mean_step, 2) + " ms would be about " + fmt(1000.0 * mean_step * med, 2) +
           " ms); check the sample rate the time column was made with");
+      return true;
+    }
   }
+  return false;
 }
 
 void InputCheck::joint_warnings(std::vector<std::string>& w,
@@ -1179,7 +1318,7 @@ std::vector<std::string> InputCheck::warnings() const {
             a.explained = true;
     }
   }
-  rate_warning(w, std::move(rate_slopes), rate_from_acc);
+  if (!rate_warning(w, std::move(rate_slopes), rate_from_acc)) joint_rate_warning(w);
   joint_warnings(w, turned);
   insole_warnings(w);
   side_warnings(w);

@@ -56,6 +56,7 @@
 #include <vector>
 
 #include "kinfuse/sensor_driver.hpp"
+#include "kinfuse_core/eval/joint_centre_check.hpp"
 #include "kinfuse_core/run_assembly.hpp"
 #include "kinfuse_core/topology.hpp"
 
@@ -111,6 +112,11 @@ class InputCheck {
   /// The same for the gravity direction at the pivot of the IMU's segment (a thigh's hip; a
   /// shank's ankle while its foot is still); NaN without a pivot or with too few blocks.
   double pivot_correlation(std::size_t imu, int h) const;
+  /// The joint-centre check (joint_centre_check.hpp) of the joints with an IMU on both segments
+  /// and the joint's point in both segments' model parameters; nullptr when there is none.
+  const JointCentreCheck* joint_centres() const {
+    return joint_centres_ ? &*joint_centres_ : nullptr;
+  }
 
  private:
   struct Slope {
@@ -145,6 +151,7 @@ class InputCheck {
   struct Flip {
     int sensor = -1;  // 0 accelerometer, 1 magnetometer, 2 gyroscope; -1 none
     int axis = -1;
+    bool from_turns = true;  // the evidence: directions' turns; else the joint centres
     std::string evidence;
   };
   struct Imu {
@@ -213,6 +220,11 @@ class InputCheck {
   };
   void close_block(Imu& imu);
   Flip flip_of(std::size_t imu) const;
+  Flip pivot_flip(std::size_t imu, bool gyro_cleared) const;  // gravity at a still pivot
+  Flip joint_flip(std::size_t imu, bool gyro_cleared) const;  // the joint centres' norms
+  /// The joint centres' smallest cost over the IMU's hypotheses (gyroscope axes unless cleared)
+  /// and in `best` the hypothesis; NaN when not judged.
+  double joint_best(std::size_t imu, bool gyro_cleared, int& best) const;
   std::string flip_warning(std::size_t imu, const Flip& flip) const;
   double acc_turn_ratio(std::size_t imu) const;  // median gyro / accelerometer turn; NaN if few
   double rate_percentile(std::size_t imu, double p) const;  // of |w|, rad/s
@@ -226,8 +238,9 @@ class InputCheck {
                      bool& gyr_unit_wrong, const Flip& flip) const;
   bool gravity_warning(std::vector<std::string>& w, std::size_t imu, const Segment& segment,
                        std::vector<Against>& against) const;
-  void rate_warning(std::vector<std::string>& w, std::vector<double> slopes,
-                    std::size_t from_acc) const;
+  bool rate_warning(std::vector<std::string>& w, std::vector<double> slopes,
+                    std::size_t from_acc) const;               // true when it warned
+  void joint_rate_warning(std::vector<std::string>& w) const;  // from the joint centres
   void joint_warnings(std::vector<std::string>& w, const std::vector<Against>& against) const;
   void insole_warnings(std::vector<std::string>& w) const;
   void side_warnings(std::vector<std::string>& w) const;
@@ -243,6 +256,8 @@ class InputCheck {
   std::vector<Joint> joints_;
   std::vector<std::string> config_warnings_;
   int right_insole_ = -1, left_insole_ = -1;  // layout indices of each side's insole
+
+  std::optional<JointCentreCheck> joint_centres_;  // joints with an IMU on both segments
 
   RecordingFingerprint fingerprint_;
   std::optional<RecordingFingerprint> expected_;
