@@ -1,5 +1,6 @@
 // The command line under hostile conditions: SIGINT/SIGTERM/SIGHUP remove
-// every temporary and exit 128+N; a full stdout is an error; `simulate --trial` stays inside
+// every temporary and exit 128+N (compare's report folder and its gnuplot too); a full stdout is an
+// error; `simulate --trial` stays inside
 // --out; a description's body mass and height are checked.
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -73,6 +74,77 @@ TEST_F(Cli, FatalSignalsRemoveEveryTemporaryAndExit128PlusN) {
     EXPECT_EQ(WEXITSTATUS(status), 128 + sig);
     EXPECT_EQ(temporaries(out), 0u);
     EXPECT_TRUE(fs::is_empty(out));
+  }
+}
+
+/// The state letter of process `pid` in /proc (R, S, Z, ...), or 0 when it is gone.
+char process_state(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
+  std::string stat;
+  if (!std::getline(in, stat)) return 0;
+  const std::size_t close = stat.rfind(')');
+  return close == std::string::npos || close + 2 >= stat.size() ? 0 : stat[close + 2];
+}
+
+// compare interrupted while gnuplot draws its report: its kinfuse-report-* folder is removed and
+// the gnuplot process group is ended with it (none left running under PID 1).
+TEST_F(Cli, InterruptedCompareLeavesNoReportFolderAndNoGnuplot) {
+  const fs::path sim = dir_ / "sim";
+  ASSERT_EQ(
+      run_kinfuse("simulate --minutes 0.2 --seed 8 --trial walk --quiet --out " + q(sim), dir_)
+          .exit_code,
+      0);
+  // A gnuplot that says where it runs and then draws forever.
+  const fs::path fake = dir_ / "fake_gnuplot.sh";
+  const fs::path pid_file = dir_ / "gnuplot.pid";
+  {
+    std::ofstream(fake) << "#!/bin/sh\necho $$ > " << pid_file.string() << ".tmp\nmv "
+                        << pid_file.string() << ".tmp " << pid_file.string()
+                        << "\nexec sleep 600\n";
+  }
+  fs::permissions(fake, fs::perms::owner_all);
+  for (int sig : {SIGTERM, SIGINT}) {
+    SCOPED_TRACE(sig);
+    fs::remove(pid_file);
+    const fs::path tmp = dir_ / ("tmp" + std::to_string(sig));
+    fs::create_directories(tmp);
+    const std::string config =
+        (fs::path(KINFUSE_SOURCE_DIR) / "configs/lower_body_7.yaml").string();
+    const std::string rec = (sim / "walk.csv").string();
+    const std::string out = (dir_ / ("cmp" + std::to_string(sig))).string();
+    const pid_t pid = ::fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+      ::signal(sig, SIG_DFL);
+      ::setenv("TMPDIR", tmp.c_str(), 1);
+      ::setenv("KINFUSE_GNUPLOT", fake.c_str(), 1);
+      const std::string variant = "ekf=" + config;
+      ::execl(KINFUSE_BINARY, KINFUSE_BINARY, "compare", "--variant", variant.c_str(),
+              "--recording", rec.c_str(), "--out", out.c_str(), static_cast<char*>(nullptr));
+      ::_exit(127);
+    }
+    pid_t gnuplot = 0;
+    for (int i = 0; i < 12000 && gnuplot == 0; ++i) {
+      std::ifstream in(pid_file);
+      if (!(in >> gnuplot)) gnuplot = 0;
+      if (gnuplot == 0) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    ASSERT_GT(gnuplot, 0) << "compare never started gnuplot";
+    ::kill(pid, sig);
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    ASSERT_TRUE(WIFEXITED(status)) << "killed by the signal instead of handling it";
+    EXPECT_EQ(WEXITSTATUS(status), 128 + sig);
+    // The gnuplot child is gone (or a zombie its new parent has not reaped yet).
+    char state = process_state(gnuplot);
+    for (int i = 0; i < 500 && state != 0 && state != 'Z'; ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      state = process_state(gnuplot);
+    }
+    EXPECT_TRUE(state == 0 || state == 'Z')
+        << "gnuplot " << gnuplot << " still runs (" << state << ")";
+    if (state != 0 && state != 'Z') ::kill(gnuplot, SIGKILL);
+    EXPECT_TRUE(fs::is_empty(tmp)) << "temporary files left in " << tmp;
   }
 }
 
