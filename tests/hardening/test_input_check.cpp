@@ -290,6 +290,30 @@ TEST_F(InputCheckCli, TimeColumnAtAnotherRateIsNamed) {
   EXPECT_TRUE(has(err, "the time column runs at another rate than the data")) << err;
 }
 
+TEST_F(InputCheckCli, TimeColumnInMillisecondsIsNamed) {
+  const std::string err = run(mistake("time_ms", [](Table& t) {
+    for (auto& r : t.rows) r[0] *= 1000.0;
+  }));
+  EXPECT_TRUE(has(err, "the time column's median step is")) << err;
+  EXPECT_TRUE(has(err, "it looks like milliseconds")) << err;
+}
+
+TEST_F(InputCheckCli, InsoleForceInKilogramsForceIsNamedNotAsAnotherSubject) {
+  const std::string err = run(mistake("kgf", [](Table& t) {
+    t.scale("r_insole_force", 1.0 / 9.81);
+    t.scale("l_insole_force", 1.0 / 9.81);
+  }));
+  EXPECT_TRUE(has(err, "the forces look like kilograms-force, not newtons")) << err;
+  EXPECT_FALSE(has(err, "the description is another subject's")) << err;
+}
+
+TEST_F(InputCheckCli, CentreOfPressureInMillimetresIsNamed) {
+  const std::string err = run(mistake("cop_mm", [](Table& t) { t.scale("l_insole_cop", 1000.0); }));
+  EXPECT_TRUE(has(err, "insole 'l_insole' (l_insole_cop_*): its centre of pressure lies")) << err;
+  EXPECT_TRUE(has(err, "looks like millimetres, not metres")) << err;
+  EXPECT_FALSE(has(err, "insole 'r_insole' (r_insole_cop_*)")) << err;
+}
+
 TEST_F(InputCheckCli, GapOfAnHourIsNamed) {
   const std::string err = run(mistake("gap", [](Table& t) {
     for (std::size_t i = t.rows.size() / 2; i < t.rows.size(); ++i) t.rows[i][0] += 3600.0;

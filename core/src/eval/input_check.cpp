@@ -246,6 +246,8 @@ InputCheck::InputCheck(const Topology& topology, const RecordingLayout& layout,
   still_force_sum_.assign(layout.insole_sources.size(), 0.0);
   still_force_n_.assign(layout.insole_sources.size(), 0);
   force_seen_.assign(layout.insole_sources.size(), 0);
+  cop_sum_.assign(layout.insole_sources.size(), 0.0);
+  cop_n_.assign(layout.insole_sources.size(), 0);
   auto index_of = [](const std::vector<std::string>& v, const std::string& x) {
     const auto it = std::find(v.begin(), v.end(), x);
     return it == v.end() ? -1 : static_cast<int>(it - v.begin());
@@ -548,6 +550,8 @@ void InputCheck::add(const Frame& f) {
     const double force = f.insoles[k].force;
     if (!std::isfinite(force)) continue;
     if (std::abs(force) > 1.0) ++force_seen_[k];
+    if (force > 20.0 && f.insoles[k].cop.allFinite())
+      cop_sum_[k] += f.insoles[k].cop.norm(), ++cop_n_[k];
     if (still) still_force_sum_[k] += force, ++still_force_n_[k];
   }
   if (right_insole_ >= 0 && left_insole_ >= 0) {
@@ -933,6 +937,22 @@ void InputCheck::provenance_warnings(std::vector<std::string>& w) const {
 
 void InputCheck::time_warnings(std::vector<std::string>& w) const {
   const double median_dt = median_step(), mean_step = this->mean_step();
+  // Body-worn IMUs sample at 10 Hz or more: a median step of 0.2 s or longer is another unit.
+  if (std::isfinite(median_dt) && median_dt >= 0.2) {
+    const double in_ms = median_dt * 1e-3, in_us = median_dt * 1e-6;
+    const std::string unit =
+        in_ms >= 1e-3 && in_ms <= 0.1 ? "milliseconds (a step of " + fmt(1000.0 * in_ms, 2) +
+                                            " ms: " + fmt(1.0 / in_ms, 0) + " Hz)"
+        : in_us >= 1e-3 && in_us <= 0.1 ? "microseconds (a step of " + fmt(1000.0 * in_us, 2) +
+                                              " ms: " + fmt(1.0 / in_us, 0) + " Hz)"
+                                        : "sample numbers or another unit than seconds";
+    w.push_back(recording_ + ": the time column's median step is " + fmt(median_dt, 3) + " s (" +
+                fmt(1.0 / median_dt, 2) +
+                " Hz; body-worn IMUs sample at 10 Hz or more): it looks like " + unit +
+                ", read as seconds; the filters integrate every step as that long (write the "
+                "time in seconds under t_s)");
+    return;
+  }
   if (std::isfinite(median_dt) && max_dt_ > 1.0 && max_dt_ > 50.0 * median_dt) {
     const std::string size = max_dt_ >= 3600.0 ? fmt(max_dt_ / 3600.0, 1) + " h"
                              : max_dt_ >= 60.0 ? fmt(max_dt_ / 60.0, 1) + " min"
@@ -1205,6 +1225,16 @@ void InputCheck::insole_warnings(std::vector<std::string>& w) const {
                 " (every sample missing or below 1 N): the root stays where it started, a "
                 "fixed root held still through every swing; give the insole columns, or use a "
                 "free-base root (switching.policy=fixed with a pelvis root)");
+  for (std::size_t k = 0; k < cop_n_.size(); ++k) {
+    if (cop_n_[k] < 100) continue;
+    const double mean = cop_sum_[k] / static_cast<double>(cop_n_[k]);
+    if (mean > 1.5)
+      w.push_back("insole '" + insole_names_[k] + "' (" + insole_names_[k] +
+                  "_cop_*): its centre of pressure lies " + fmt(mean, 1) +
+                  " m from the foot's origin on average while loaded (a foot is about 0.3 m "
+                  "long): the centre of pressure looks like millimetres, not metres; divide it "
+                  "by 1000 (the chain puts the foot's contact point there)");
+  }
   if (std::isfinite(body_mass_kg_) && right_insole_ >= 0 && left_insole_ >= 0) {
     const auto r = static_cast<std::size_t>(right_insole_),
                l = static_cast<std::size_t>(left_insole_);
@@ -1212,7 +1242,15 @@ void InputCheck::insole_warnings(std::vector<std::string>& w) const {
       const double weight = still_force_sum_[r] / static_cast<double>(still_force_n_[r]) +
                             still_force_sum_[l] / static_cast<double>(still_force_n_[l]);
       const double kg = weight / kGravity;
-      if (kg > 5.0 && (kg < 0.8 * body_mass_kg_ || kg > 1.25 * body_mass_kg_))
+      const double ratio = kg / body_mass_kg_;
+      if (ratio > 0.8 / kGravity && ratio < 1.25 / kGravity)
+        w.push_back("insoles '" + insole_names_[r] + "' and '" + insole_names_[l] +
+                    "': they weigh " + fmt(kg, 1) + " kg standing, " + fmt(ratio, 3) +
+                    " times the description's " + fmt(body_mass_kg_, 1) +
+                    " kg (1/9.81 = 0.102): the forces look like kilograms-force, not newtons; "
+                    "multiply them by 9.81 (the gait events' load thresholds are fractions "
+                    "of the weight)");
+      else if (kg > 5.0 && (kg < 0.8 * body_mass_kg_ || kg > 1.25 * body_mass_kg_))
         w.push_back("body: mass " + fmt(body_mass_kg_, 1) + " kg in the description, but the " +
                     "insoles weigh " + fmt(kg, 1) + " kg standing (" + insole_names_[r] + " + " +
                     insole_names_[l] +

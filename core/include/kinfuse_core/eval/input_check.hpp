@@ -43,6 +43,9 @@
 //    support than in the other's (the other leg's IMU; every one so: the insoles swapped); the
 //    same IMU or insole source on two segments; a load-following switching policy whose insoles
 //    carry no force at all (the root then never leaves its first foot);
+//  * units of the time column and the insoles: a median step of 0.2 s or more (milliseconds or
+//    microseconds read as seconds); the insoles' standing weight 1/9.81 of the body mass
+//    (kilograms-force); a centre of pressure over 1.5 m from the foot's origin (millimetres);
 //  * provenance: the body mass against the insoles' standing weight (outside 0.8-1.25); a
 //    calibration (`kinfuse calibrate` writes a `# recorded_from:` line: samples, start, length
 //    and a checksum of every IMU sample) used on a recording of another fingerprint.
@@ -276,7 +279,9 @@ class InputCheck {
   std::vector<double> still_force_sum_;
   std::vector<std::size_t> still_force_n_;
   std::vector<std::size_t> force_seen_;  // samples with |force| > 1 N
-  std::vector<std::uint8_t> gyr_ok_;     // per IMU, this frame (sized once)
+  std::vector<double> cop_sum_;          // sum |cop| while loaded (> 20 N), m
+  std::vector<std::size_t> cop_n_;
+  std::vector<std::uint8_t> gyr_ok_;  // per IMU, this frame (sized once)
 };
 
 }  // namespace kinfuse::core::eval
