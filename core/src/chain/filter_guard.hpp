@@ -6,9 +6,11 @@
 //    non-finite angular rate or covariance trace, or a covariance trace beyond kAbsurdTrace means
 //    the filter has diverged. The segment then re-initialises from the next sample with a finite
 //    accelerometer in range (its own start-up, eq 13, from that one sample), the steps in between
-//    report the last good posterior, and every such step is flagged kReinitialised.
+//    report the last good posterior, and every such step is flagged kReinitialised. The engine
+//    asks for the same restart (request_restart()) when a segment's sensor comes back after a
+//    silence its filter could only coast through.
 // Neither allocates (the re-initialisation calls Filter::initialise, which is outside the step's
-// no-allocation contract, but only runs after a divergence).
+// no-allocation contract, but only runs after a divergence or such a silence).
 #pragma once
 
 #include <cstddef>
