@@ -20,9 +20,11 @@ namespace {
 /// A segment's `magnetometer:` (topology.hpp).
 constexpr std::uint8_t kMagUse = 0, kMagOff = 1, kMagAuto = 2;
 /// s: a gyroscope missing this long restarts the segment's filter when it comes back (a filter
-/// coasting on its last rate and rate derivative is tens of degrees off after a quarter second
-/// of walking; single lost samples are bridged).
-constexpr double kSilentRestart = 0.25;
+/// coasting on its last rate and rate derivative is tens of degrees off after a second of
+/// walking). Shorter silences (lost samples, a loaded receiver releasing frames without some
+/// sensors for a few tenths of a second) are bridged: a restart also forgets what the filter
+/// learned (its gyroscope bias, the mean of its accelerometer model).
+constexpr double kSilentRestart = 1.0;
 
 std::string where_of(const std::string& where) {
   return where.empty() ? "" : " (" + where + ")";
