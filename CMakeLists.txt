@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(kinfuse VERSION 2.1.0 DESCRIPTION "Model-based EKF over kinematic chains" LANGUAGES CXX)
+project(kinfuse VERSION 2.2.0 DESCRIPTION "Model-based EKF over kinematic chains" LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

@@ -22,7 +22,7 @@ endfunction()
 
 set(src ${CMAKE_CURRENT_SOURCE_DIR}/src)
 file(GLOB KINFUSE_ENGINE_SOURCES CONFIGURE_DEPENDS ${src}/chain/*.cpp ${src}/config/*.cpp
-  ${src}/events/*.cpp ${src}/loader/*.cpp ${src}/run/*.cpp)
+  ${src}/events/*.cpp ${src}/loader/*.cpp ${src}/offline/*.cpp ${src}/run/*.cpp)
 kinfuse_host_library(kinfuse_engine engine ${KINFUSE_ENGINE_SOURCES})
 target_link_libraries(kinfuse_engine
   PUBLIC kinfuse_sdk

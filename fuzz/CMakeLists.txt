@@ -41,7 +41,7 @@ set(fuzz_flags -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover
 # The parser code under test, compiled once with coverage and sanitizers.
 add_library(kinfuse_fuzz_parsers STATIC
   ${src}/sdk/src/errors.cpp ${src}/sdk/src/interfaces.cpp ${src}/sdk/src/names.cpp
-  ${src}/sdk/src/params.cpp
+  ${src}/sdk/src/params.cpp ${src}/sdk/src/smoothing.cpp
   ${src}/core/src/config/config.cpp ${src}/core/src/config/yaml_guard.cpp
   ${src}/core/src/chain/topology.cpp ${src}/core/src/chain/topology_fields.cpp
   ${src}/core/src/chain/topology_description.cpp ${src}/core/src/chain/topology_override.cpp

@@ -3,7 +3,8 @@
 configure_file(include/kinfuse/version.hpp.in
                ${PROJECT_BINARY_DIR}/sdk/include/kinfuse/version.hpp @ONLY)
 
-add_library(kinfuse_sdk SHARED src/errors.cpp src/interfaces.cpp src/names.cpp src/params.cpp)
+add_library(kinfuse_sdk SHARED src/errors.cpp src/interfaces.cpp src/names.cpp src/params.cpp
+  src/smoothing.cpp)
 add_library(kinfuse::sdk ALIAS kinfuse_sdk)
 target_include_directories(kinfuse_sdk PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

@@ -3,7 +3,8 @@
 add_library(kinfuse_filters_impl STATIC
   src/input_validity.cpp src/startup.cpp src/quat_rate_ekf.cpp src/mekf.cpp
   src/gyro_integration.cpp src/complementary.cpp src/measurement_gates.cpp src/vqf.cpp
-  src/quat_rate_ekf_correction.cpp src/mekf_correction.cpp)
+  src/quat_rate_ekf_correction.cpp src/mekf_correction.cpp src/quat_rate_ekf_smoothing.cpp
+  src/mekf_smoothing.cpp)
 target_include_directories(kinfuse_filters_impl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(kinfuse_filters_impl PUBLIC kinfuse_sdk)
 set_target_properties(kinfuse_filters_impl PROPERTIES

@@ -155,9 +155,10 @@ class Chain {
 
   /// Start-up (eqs 12-13): initialises every filter from its segment's still period (segment
   /// frame, configuration order), applying the topology's heading policy (HeadingPolicy; common
-  /// sets StillPeriod::q0). `t_previous` is the time taken as "the step before the first frame"
-  /// (the first step's dt = t_first - t_previous). Throws DataError naming the segment if a still
-  /// period is unusable.
+  /// sets StillPeriod::q0, except when every period already has one: a time-reversed pass
+  /// started from a forward pass's end). `t_previous` is the time taken as "the step before the
+  /// first frame" (the first step's dt = t_first - t_previous). Throws DataError naming the segment
+  /// if a still period is unusable.
   void initialise(const std::vector<StillPeriod>& still, double t_previous);
   /// True once initialise() has run.
   bool initialised() const;
@@ -170,6 +171,10 @@ class Chain {
   const ChainOutput& step(const Frame& frame);
   /// The latest output.
   const ChainOutput& output() const;
+  /// Recomputes out.joint_angles from out.segments[].q as step() does (clinical angles with the
+  /// joints' sign conventions), e.g. after the orientations were replaced by smoothed ones.
+  /// `out` must be sized like output(). No allocation.
+  void update_joint_angles(ChainOutput& out) const;
 
  private:
   struct Impl;

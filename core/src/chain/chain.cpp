@@ -131,6 +131,11 @@ std::vector<StillPeriod> StillAccumulator::result() const {
 
 struct Chain::Impl {
   Topology topology;
+  // Scratch of initialise(), kept so that a restart allocates nothing once it has run.
+  std::vector<StillPeriod> periods_scratch;
+  std::vector<std::uint8_t> started_scratch;
+  std::vector<Quat> q0_scratch;
+  std::vector<Vec3> gyr0_scratch;
   std::vector<SegmentRuntime> segments;
   std::vector<FilterGuard> guards;  ///< per segment: range screen and restart (filter_guard.hpp)
   std::vector<FollowFeed> follow;   ///< per segment: vendor orientation feed (vendor_follow.hpp)
@@ -772,8 +777,10 @@ void Chain::Impl::reset_after_startup(const std::vector<StillPeriod>& periods) {
                               out.segments[static_cast<std::size_t>(jr.distal)].q, jr.signs);
   }
   if (!gauge_shift.empty()) {
-    std::vector<Quat> q0(segments.size());
-    std::vector<Vec3> gyr0(segments.size());
+    std::vector<Quat>& q0 = q0_scratch;
+    std::vector<Vec3>& gyr0 = gyr0_scratch;
+    q0.resize(segments.size());
+    gyr0.resize(segments.size());
     for (std::size_t s = 0; s < segments.size(); ++s) {
       q0[s] = out.segments[s].q;
       gyr0[s] = periods[s].gyr;
@@ -798,8 +805,11 @@ void Chain::Impl::reset_after_startup(const std::vector<StillPeriod>& periods) {
 void Chain::initialise(const std::vector<StillPeriod>& still, double t_previous) {
   Impl& m = *impl_;
   m.check_still(still);
-  std::vector<StillPeriod> periods = still;
-  if (m.topology.startup.heading == HeadingPolicy::kCommon) {
+  std::vector<StillPeriod>& periods = m.periods_scratch;  // no allocation on a restart
+  periods.assign(still.begin(), still.end());
+  const bool all_q0 = std::all_of(still.begin(), still.end(),
+                                  [](const StillPeriod& p) { return p.q0.has_value(); });
+  if (m.topology.startup.heading == HeadingPolicy::kCommon && !all_q0) {
     // One heading for all: the reference segment's eq-13 heading given to every segment's
     // forward axis (topology.hpp, HeadingPolicy::kCommon).
     const int axis = common_forward_axis(still);
@@ -807,7 +817,8 @@ void Chain::initialise(const std::vector<StillPeriod>& still, double t_previous)
     const Quat heading = own_startup(ref) * forward_startup(ref.acc, axis).conjugate();
     for (StillPeriod& p : periods) p.q0 = (heading * forward_startup(p.acc, axis)).normalized();
   }
-  std::vector<std::uint8_t> started(periods.size(), 0);
+  std::vector<std::uint8_t>& started = m.started_scratch;
+  started.assign(periods.size(), 0);
   if (std::find(m.mag_mode.begin(), m.mag_mode.end(), kMagAuto) != m.mag_mode.end())
     m.start_mag_reference(still, periods, started);
   for (std::size_t s = 0; s < periods.size(); ++s) {
@@ -862,6 +873,16 @@ const ChainOutput& Chain::step(const Frame& frame) {
 
 const ChainOutput& Chain::output() const {
   return impl_->out;
+}
+
+void Chain::update_joint_angles(ChainOutput& out) const {
+  const Impl& m = *impl_;
+  for (std::size_t j = 0; j < m.joints.size() && j < out.joint_angles.size(); ++j) {
+    const JointRuntime& jr = m.joints[j];
+    out.joint_angles[j] =
+        clinical_joint_angles(out.segments[static_cast<std::size_t>(jr.proximal)].q,
+                              out.segments[static_cast<std::size_t>(jr.distal)].q, jr.signs);
+  }
 }
 
 // ---------------------------------------------------------------------------------------------

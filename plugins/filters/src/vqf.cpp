@@ -36,6 +36,8 @@ void Butter2::design(double tau_s, double dt_s) {
 namespace {
 
 constexpr double kDegree = M_PI / 180.0;
+// The inclination bound a corrected estimate relaxes toward (smoothing_covariance()), rad.
+constexpr double kInclinationSigma = 1.0 * kDegree;
 
 // Wraps an angle into [-pi, pi].
 double wrap_pi(double a) {
@@ -311,6 +313,8 @@ void Vqf::initialise(const StillPeriod& still) {
   restart(still.acc, have_mag ? still.mag : Vec3(kMissing, kMissing, kMissing), q0,
           published_start_ && !still.q0.has_value());
   rest_gyr_lp_ = all_finite(still.gyr) ? still.gyr : Vec3::Zero();
+  reversed_ = false;
+  gyr_raw_last_ok_ = false;
   initialised_ = true;
   estimate_ = SegmentEstimate{};
   estimate_.q = q_;
@@ -375,6 +379,7 @@ void Vqf::restart(const Vec3& acc, const Vec3& mag, const Quat& q0, bool publish
   // The filters' states are settled once the time step is known (first step).
   acc_coef_.dt = 0.0;
   rest_coef_.dt = 0.0;
+  incl_sigma_ = kInclinationSigma;
   P_.setZero();
   P_.topLeftCorner<3, 3>() = bias_P_;
   P_(3, 3) = heading_sigma_ * heading_sigma_;
@@ -651,7 +656,11 @@ const SegmentEstimate& Vqf::step(const FilterInput& in) {
   // Strapdown integration with the bias-corrected rate (the last one if the sample is missing).
   Vec3 w = last_w_;
   if (gyr_ok) {
-    w = in.gyr - bias_;
+    // A backward instance (smoothing.hpp) turns over the interval by the rate at its later end:
+    // the previous backward sample's.
+    w = ((reversed_ && gyr_raw_last_ok_) ? gyr_raw_last_ : in.gyr) - bias_;
+    gyr_raw_last_ = in.gyr;
+    gyr_raw_last_ok_ = true;
     if (w_count_ >= 1) omega_dot_ = (w - w_prev1_) / dt;
     w_prev1_ = w;
     w_count_ = 1;
@@ -661,6 +670,7 @@ const SegmentEstimate& Vqf::step(const FilterInput& in) {
     w_count_ = 0;
     rest_t_ = 0.0;
     rest_ = false;
+    gyr_raw_last_ok_ = false;
   }
   q_gyr_ = (q_gyr_ * rotation_exp(w * dt)).normalized();
 
@@ -675,6 +685,8 @@ const SegmentEstimate& Vqf::step(const FilterInput& in) {
       acc -= transfer_acceleration(rotate_inverse(q_pred, a1), w, omega_dot_, r1);
     }
     update_acc(acc, dt, diag);
+    const double k = std::min(1.0, dt / tau_acc_);
+    incl_sigma_ = (1.0 - k) * incl_sigma_ + k * kInclinationSigma;
   } else if (acc_ok) {
     diag.flags |= FilterFlag::kAccMissing;
   }
@@ -684,6 +696,9 @@ const SegmentEstimate& Vqf::step(const FilterInput& in) {
   const Vec3 up_s = R6.row(1).transpose();  // E's vertical in S
   bias_sigma_vertical_ = std::sqrt(std::max(0.0, up_s.dot(bias_P_ * up_s)));
   heading_sigma_ += bias_sigma_vertical_ * dt;
+  const Vec3 x_s = R6.row(0).transpose(), z_s = R6.row(2).transpose();
+  incl_sigma_ +=
+      std::sqrt(std::max(0.0, 0.5 * (x_s.dot(bias_P_ * x_s) + z_s.dot(bias_P_ * z_s)))) * dt;
   if (mag_ok) update_mag(in.mag, rest_gyr_lp_.norm(), dt, diag);
 
   q_ = rotation_about_y(delta_) * q_acc_ * q_gyr_;
@@ -709,6 +724,54 @@ const SegmentEstimate& Vqf::step(const FilterInput& in) {
              : Vec3(transfer_acceleration(rotate_inverse(q_, a1 - gravity_earth()), w, omega_dot_,
                                           r1));
   return estimate_;
+}
+
+Mat3 Vqf::smoothing_covariance() const {
+  Mat3 P = Mat3::Zero();
+  P(0, 0) = P(2, 2) = incl_sigma_ * incl_sigma_;
+  P(1, 1) = heading_sigma_ * heading_sigma_;
+  return P;
+}
+
+StillPeriod Vqf::reversed_start() const {
+  if (!initialised_) throw UsageError("vqf: reversed_start() called before initialise()");
+  StillPeriod p;
+  p.q0 = q_;
+  p.acc = rotate_inverse(q_, -gravity_earth());
+  if (use_mag_ && all_finite(field_earth_)) p.mag = rotate_inverse(q_, field_earth_);
+  p.gyr = -bias_;
+  p.duration = rest_min_t_;
+  return p;
+}
+
+bool Vqf::continue_reversed(const Filter& forward) {
+  const auto* f = dynamic_cast<const Vqf*>(&forward);
+  if (f == nullptr || !f->initialised_ || !initialised_) return false;
+  bias_ = -f->bias_;
+  bias_P_ = f->bias_P_;
+  const Vec3 b_earth = R_lp_ * bias_;
+  bias_earth_lp_ = Vec2(b_earth.x(), b_earth.z());
+  rest_gyr_lp_ = -f->rest_gyr_lp_;
+  reversed_ = true;
+  gyr_raw_last_ = -f->gyr_raw_last_;
+  gyr_raw_last_ok_ = f->gyr_raw_last_ok_;
+  heading_sigma_ = f->heading_sigma_;
+  incl_sigma_ = f->incl_sigma_;
+  // The heading reference is the forward one's (its field_earth_ is only reported: it is set
+  // when the first reference is learned, before the heading has converged to heading_ref_).
+  heading_ref_ = f->heading_ref_;
+  heading_ref_set_ = f->heading_ref_set_;
+  field_earth_ = f->field_earth_;
+  if (f->mag_ref_norm_ > 0.0) {
+    mag_ref_norm_ = f->mag_ref_norm_;
+    mag_ref_dip_ = f->mag_ref_dip_;
+    mag_norm_lp_ = f->mag_norm_lp_;
+    mag_dip_lp_ = f->mag_dip_lp_;
+    mag_lp_started_ = true;
+  }
+  P_.topLeftCorner<3, 3>() = bias_P_;
+  P_(3, 3) = heading_sigma_ * heading_sigma_;
+  return true;
 }
 
 }  // namespace kinfuse::filters

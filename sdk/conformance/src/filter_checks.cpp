@@ -1,6 +1,6 @@
 // Conformance checks of the Filter kind (filter.hpp): start-up (eqs 12-13), unit quaternion,
 // time steps, missing measurements, determinism (also across instances and threads), no
-// allocation in step().
+// allocation in step(); the optional capabilities (correction, heading shift, smoothing).
 #include <Eigen/Eigenvalues>
 #include <barrier>
 #include <cmath>
@@ -13,6 +13,7 @@
 #include "kinfuse/heading_shift.hpp"
 #include "kinfuse/kinematics.hpp"
 #include "kinfuse/orientation_correction.hpp"
+#include "kinfuse/smoothing.hpp"
 #include "motion.hpp"
 
 namespace kinfuse::conformance {
@@ -27,6 +28,9 @@ using internal::still_at;
 using internal::tilt_error;
 
 constexpr double kDeg = M_PI / 180.0;
+// Gyroscope only and noiseless, the backward pass of a Smoothable filter retraces the forward one
+// to this, rad (smoothing.hpp).
+constexpr double kReversedGyroOnlyTolerance = 0.01;
 
 std::shared_ptr<Filter> make(const Subject<Filter>& s) {
   return s.factory(internal::check_params(s.manifest, s.parameters, s.base_params));
@@ -718,6 +722,138 @@ void check_heading_shift_no_allocation(const Subject<Filter>& s) {
   EXPECT_EQ(count, 0u) << count << " heap allocations in 50 heading shifts (none allowed)";
 }
 
+// ---------------------------------------------------------------------------------------------
+// The optional Smoothable capability (smoothing.hpp).
+
+/// The backward pass of `m` from the end state of `forward` (run over m already): a fresh
+/// instance started with reversed_start() and continue_reversed(), stepped over the
+/// time-reversed inputs (gyroscope negated, dt of the later sample). est[i] is its estimate at
+/// sample i (the last one: the forward end state).
+std::vector<OrientationEstimate> backward_pass(const Subject<Filter>& s, Filter& forward,
+                                               const std::vector<FilterInput>& inputs) {
+  Smoothable* fs = smoothing(forward);
+  auto b = make(s);
+  Smoothable* bs = smoothing(*b);
+  std::vector<OrientationEstimate> est(inputs.size());
+  b->initialise(fs->reversed_start());
+  EXPECT_TRUE(bs->continue_reversed(forward)) << "continue_reversed() refused its own forward pass";
+  est.back() = {b->estimate().q, bs->smoothing_covariance()};
+  for (std::size_t i = inputs.size() - 1; i-- > 0;) {
+    FilterInput in = inputs[i];
+    in.gyr = -inputs[i].gyr;
+    in.dt = inputs[i + 1].dt;
+    est[i] = {b->step(in).q, bs->smoothing_covariance()};
+  }
+  return est;
+}
+
+void check_smoothing_covariance(const Subject<Filter>& s) {
+  auto f = make(s);
+  Smoothable* cap = smoothing(*f);
+  if (cap == nullptr) GTEST_SKIP() << "no Smoothable capability (optional)";
+  MotionOptions o;
+  o.steps = 1500;
+  o.gyr_noise = 0.01;
+  o.acc_noise = 0.1;
+  o.mag_noise = 0.5;
+  const internal::Motion m = make_motion(o);
+  f->initialise(still_at(m.q0));
+  ASSERT_TRUE(symmetric_psd(cap->smoothing_covariance())) << "not PSD after initialise()";
+  std::uint64_t allocations = 0;
+  for (std::size_t i = 0; i < m.inputs.size(); ++i) {
+    f->step(m.inputs[i]);
+    const std::uint64_t before = internal::allocations_now();
+    const Mat3 P = cap->smoothing_covariance();
+    allocations += internal::allocations_now() - before;
+    ASSERT_TRUE(symmetric_psd(P)) << "smoothing_covariance() is not finite symmetric PSD at step "
+                                  << i << ":\n"
+                                  << P;
+  }
+  if (internal::allocation_counting_ready()) {
+    EXPECT_EQ(allocations, 0u) << allocations << " heap allocations in smoothing_covariance()";
+  }
+}
+
+void check_reversed_pass(const Subject<Filter>& s) {
+  {
+    auto probe = make(s);
+    if (smoothing(*probe) == nullptr) GTEST_SKIP() << "no Smoothable capability (optional)";
+  }
+  // Noiseless, gyroscope only (accelerometer and magnetometer missing): every filter integrates
+  // the same rate over the same interval in both directions.
+  MotionOptions o;
+  o.steps = 1500;
+  internal::Motion m = make_motion(o);
+  for (FilterInput& in : m.inputs) {
+    in.acc.setConstant(kMissing);
+    in.mag.setConstant(kMissing);
+  }
+  auto f = make(s);
+  f->initialise(still_at(m.q0));
+  std::vector<Quat> qf;
+  for (const FilterInput& in : m.inputs) qf.push_back(f->step(in).q);
+  const std::vector<OrientationEstimate> b = backward_pass(s, *f, m.inputs);
+  double worst = 0.0;
+  for (std::size_t i = 0; i < qf.size(); ++i) worst = std::max(worst, angle_between(qf[i], b[i].q));
+  EXPECT_LT(worst, kReversedGyroOnlyTolerance)
+      << "gyroscope only, noiseless: the backward pass departs from the forward one by " << worst
+      << " rad";
+  // Noiseless with every sensor: the corrections lag in either direction, within 0.05 rad.
+  const internal::Motion full = make_motion(o);
+  auto g = make(s);
+  g->initialise(still_at(full.q0));
+  qf.clear();
+  for (const FilterInput& in : full.inputs) qf.push_back(g->step(in).q);
+  const std::vector<OrientationEstimate> c = backward_pass(s, *g, full.inputs);
+  worst = 0.0;
+  for (std::size_t i = 0; i < qf.size(); ++i) worst = std::max(worst, angle_between(qf[i], c[i].q));
+  EXPECT_LT(worst, 0.05) << "noiseless: the backward pass departs from the forward one by " << worst
+                         << " rad";
+}
+
+void check_smoothed_not_worse(const Subject<Filter>& s) {
+  {
+    auto probe = make(s);
+    if (smoothing(*probe) == nullptr) GTEST_SKIP() << "no Smoothable capability (optional)";
+  }
+  MotionOptions o;
+  o.steps = 3000;
+  o.gyr_noise = 0.02;
+  o.acc_noise = 0.2;
+  o.mag_noise = 1.0;
+  o.seed = 5;
+  internal::Motion m = make_motion(o);
+  const Vec3 bias(0.01, -0.008, 0.006);  // rad/s
+  for (FilterInput& in : m.inputs) in.gyr += bias;
+  auto f = make(s);
+  Smoothable* cap = smoothing(*f);
+  f->initialise(still_at(m.q0));
+  std::vector<OrientationEstimate> fwd;
+  for (const FilterInput& in : m.inputs)
+    fwd.push_back({f->step(in).q, cap->smoothing_covariance()});
+  const std::vector<OrientationEstimate> bwd = backward_pass(s, *f, m.inputs);
+  double causal = 0.0, smoothed = 0.0;
+  for (std::size_t i = 0; i < fwd.size(); ++i) {
+    const double c = angle_between(fwd[i].q, m.truth[i]);
+    const double sm = angle_between(fuse_two_filter(fwd[i], bwd[i]).q, m.truth[i]);
+    causal += c * c;
+    smoothed += sm * sm;
+  }
+  causal = std::sqrt(causal / fwd.size());
+  smoothed = std::sqrt(smoothed / fwd.size());
+  EXPECT_LE(smoothed, causal) << "the smoothed estimate (rms " << smoothed
+                              << " rad) is worse than the causal one (" << causal << " rad)";
+}
+
+void check_smoothing_errors(const Subject<Filter>& s) {
+  auto f = make(s);
+  Smoothable* cap = smoothing(*f);
+  if (cap == nullptr) GTEST_SKIP() << "no Smoothable capability (optional)";
+  const Caught c = catch_all([&] { (void)cap->reversed_start(); });
+  EXPECT_NE(c.type.find("UsageError"), std::string::npos)
+      << "reversed_start() before initialise() " << describe(c) << " instead of a UsageError";
+}
+
 }  // namespace
 
 void register_checks(const Subject<Filter>& subject) {
@@ -757,6 +893,11 @@ void register_checks(const Subject<Filter>& subject) {
   add("heading_shift_commutes_with_step", check_heading_shift_commutes_with_step);
   add("bad_heading_shifts_refused", check_heading_shift_bad_refused);
   add("no_heap_allocation_in_heading_shift", check_heading_shift_no_allocation);
+  // The optional Smoothable capability (SDK 2.2).
+  add("smoothing_covariance_stays_psd", check_smoothing_covariance);
+  add("reversed_pass_retraces_forward", check_reversed_pass);
+  add("smoothed_estimate_not_worse_than_causal", check_smoothed_not_worse);
+  add("reversed_start_errors_are_sdk_errors", check_smoothing_errors);
 }
 
 }  // namespace kinfuse::conformance

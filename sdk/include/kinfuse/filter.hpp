@@ -40,6 +40,9 @@
 // Optional capability (SDK 1.2): a filter that also derives from HeadingShiftable
 // (heading_shift.hpp) lets the host turn its heading convention without information, the
 // chain's heading gauge for runs without an absolute heading; its checks are listed there.
+// Optional capability (SDK 2.2): a filter that also derives from Smoothable (smoothing.hpp) can
+// run backward in time on the reversed recording, so that a host with the whole recording (or a
+// window after each sample) fuses a forward and a backward pass; its checks are listed there.
 #pragma once
 
 #include <cstdint>

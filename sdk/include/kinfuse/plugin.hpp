@@ -35,7 +35,8 @@
 // capability, a third interface, in the same way; 2.0.0 — ParamSpec gains a group and named
 // presets, which changes its layout, so 1.x plugins are refused; with it the optional
 // FileRecordingDriver and OrientationFollower interfaces and the live datagram codec; 2.1.0 —
-// names.hpp, additive); the host refuses a library of another major version, or of a newer minor
+// names.hpp, additive; 2.2.0 — the optional Smoothable capability, smoothing.hpp, additive); the
+// host refuses a library of another major version, or of a newer minor
 // version, with a message naming both versions and the library (VersionMismatchError), before any
 // of its code runs.
 #pragma once

@@ -30,6 +30,7 @@
 #include "kinfuse/filter.hpp"
 #include "kinfuse/orientation_correction.hpp"
 #include "kinfuse/params.hpp"
+#include "kinfuse/smoothing.hpp"
 #include "kinfuse_filters/input_validity.hpp"
 #include "kinfuse_filters/measurement_gates.hpp"
 #include "kinfuse_filters/param_binding.hpp"
@@ -40,7 +41,7 @@
 namespace kinfuse::filters {
 
 /// The multiplicative EKF (see the file comment).
-class Mekf final : public Filter, public OrientationCorrectable {
+class Mekf final : public Filter, public OrientationCorrectable, public Smoothable {
  public:
   static constexpr int kErr = 6;  ///< error-state size: dtheta (3), db (3)
   /// Error-state offsets.
@@ -90,6 +91,13 @@ class Mekf final : public Filter, public OrientationCorrectable {
   /// the segment frame); the correction is scalar updates with H = [R(q)^T-rows, 0], injected.
   Mat3 orientation_covariance() const override;
   bool correct_orientation(const OrientationCorrection& c) override;
+  /// Smoothable (mekf_smoothing.cpp): smoothing_covariance() is orientation_covariance(); the
+  /// backward instance takes over the start-up and estimated biases (negated), the last gyro
+  /// sample (negated: the trapezoid of the two samples bounding the interval is then the
+  /// forward one's) and P with the bias rows and columns negated.
+  Mat3 smoothing_covariance() const override;
+  StillPeriod reversed_start() const override;
+  bool continue_reversed(const Filter& forward) override;
 
   /// The estimated gyroscope bias b, rad/s (segment frame), beyond the start-up mean.
   const Vec3& gyro_bias() const { return bias_; }

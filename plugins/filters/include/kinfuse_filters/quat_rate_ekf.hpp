@@ -101,6 +101,7 @@
 #include "kinfuse/heading_shift.hpp"
 #include "kinfuse/orientation_correction.hpp"
 #include "kinfuse/params.hpp"
+#include "kinfuse/smoothing.hpp"
 #include "kinfuse_filters/acc_heading_offset.hpp"
 #include "kinfuse_filters/input_validity.hpp"
 #include "kinfuse_filters/measurement_gates.hpp"
@@ -120,7 +121,10 @@ enum class AccelerometerModel {
 
 /// The EKF of eqs 16-26 with the accelerometer model as a run-time policy; the plugins
 /// `model_ekf` and `gravity_ekf` are this class with the two policies.
-class QuatRateEkf : public Filter, public OrientationCorrectable, public HeadingShiftable {
+class QuatRateEkf : public Filter,
+                    public OrientationCorrectable,
+                    public HeadingShiftable,
+                    public Smoothable {
  public:
   static constexpr int kStates = 18;  ///< eq 16
   static constexpr int kMeas = 12;    ///< eq 18
@@ -204,6 +208,14 @@ class QuatRateEkf : public Filter, public OrientationCorrectable, public Heading
   /// so P_core's q rows and columns are multiplied by L(r) (orthogonal); B_E, the mean of the
   /// model and the motion-bias references turn with it.
   bool shift_heading(double psi) override;
+  /// Smoothable (quat_rate_ekf_smoothing.cpp): smoothing_covariance() is
+  /// orientation_covariance() (no heading variance while the heading is a gauge: both passes
+  /// then share the convention and are averaged); the backward instance takes over w (negated),
+  /// w_dot, the gyro bias (negated), the model's mean acceleration and the core covariance with
+  /// the w rows and columns negated.
+  Mat3 smoothing_covariance() const override;
+  StillPeriod reversed_start() const override;
+  bool continue_reversed(const Filter& forward) override;
 
   /// The state vector x (eq 16) after the last step.
   const State& state() const { return x_; }

@@ -67,6 +67,10 @@
 // variance (rad^2): its standard deviation grows by the vertical bias uncertainty times dt while
 // the heading is not corrected and relaxes toward heading_sigma_mag with the heading gain when it
 // is. Off-diagonal entries between bias and heading are zero.
+// Smoothing (smoothing.hpp): the inclination bound s_i starts at kInclinationSigma (1 deg, the
+// accuracy of an accelerometer inclination in everyday motion), grows by the horizontal bias
+// uncertainty times dt and relaxes toward kInclinationSigma with the gain dt / tau_acc at every
+// accelerometer correction, as the heading bound does with the magnetometer.
 // Flags: kMagDisturbed while the field is rejected; kAtRest while rest is detected; missing or
 // non-finite samples as the other plugins (kGyrMissing, kAccMissing, kMagMissing, kBadTimeStep);
 // kReinitialised if the state became non-finite and was restarted from the current samples.
@@ -78,6 +82,7 @@
 
 #include "kinfuse/filter.hpp"
 #include "kinfuse/params.hpp"
+#include "kinfuse/smoothing.hpp"
 
 namespace kinfuse::filters {
 
@@ -138,7 +143,7 @@ struct Butter2State {
 }  // namespace vqf_detail
 
 /// The VQF-class filter (see the file comment).
-class Vqf final : public Filter {
+class Vqf final : public Filter, public Smoothable {
  public:
   /// Builds from validated parameters (see parameters()).
   explicit Vqf(const Params& params);
@@ -153,6 +158,14 @@ class Vqf final : public Filter {
   }
   Vec3 earth_field() const override { return field_earth_; }
   bool uses_magnetometer() const override { return use_mag_; }
+
+  // Smoothable (smoothing.hpp): Earth-frame diag(s_i^2, s_h^2, s_i^2) with s_h the heading bound
+  // of covariance() and s_i the inclination bound (see the file comment); the reversed start
+  // carries E_q, the field and the negated bias, continue_reversed() the bias covariance, both
+  // bounds and the field references.
+  Mat3 smoothing_covariance() const override;
+  StillPeriod reversed_start() const override;
+  bool continue_reversed(const Filter& forward) override;
 
   /// The gyro-bias estimate b, rad/s, segment frame.
   const Vec3& gyro_bias() const { return bias_; }
@@ -240,7 +253,12 @@ class Vqf final : public Filter {
   double mag_cand_norm_ = -1.0, mag_cand_dip_ = 0.0, mag_cand_t_ = 0.0;
   double mag_undisturbed_t_ = 0.0, mag_reject_t_ = 0.0;
   bool mag_disturbed_ = false, mag_lp_started_ = false;
-  double heading_sigma_ = 0.0;        // the heading-uncertainty bound, rad
+  double heading_sigma_ = 0.0;  // the heading-uncertainty bound, rad
+  double incl_sigma_ = 0.0;     // the inclination-uncertainty bound, rad (smoothing)
+  // Smoothing: a backward instance (continue_reversed) turns by the previous sample's rate.
+  bool reversed_ = false;
+  Vec3 gyr_raw_last_ = Vec3::Zero();  // the last finite gyroscope sample
+  bool gyr_raw_last_ok_ = false;      // it was the sample of the last step
   double bias_sigma_vertical_ = 0.0;  // sqrt of the vertical bias variance, rad/s
   // Heading consistency: the field's heading in the frame of q_acc ⊗ q_gyr, unwrapped, as means
   // over slots of window / kHeadingSlots, in a ring holding kHeadingSlots + 1 of them.
