@@ -62,6 +62,24 @@ std::vector<Smoothable*> smoothables(Chain& chain) {
   return out;
 }
 
+/// The smoothing capability of every segment of `chain`; `notes` gets one line per segment
+/// without it; *any says whether one segment has it.
+std::vector<Smoothable*> smoothables_noted(Chain& chain, std::vector<std::string>* notes,
+                                           bool* any) {
+  std::vector<Smoothable*> caps = smoothables(chain);
+  *any = false;
+  for (std::size_t s = 0; s < caps.size(); ++s) {
+    if (caps[s]) {
+      *any = true;
+    } else if (notes) {
+      notes->push_back("segment '" + chain.segment_name(s) +
+                       "': its filter has no smoothing (no Smoothable capability): estimated "
+                       "causal");
+    }
+  }
+  return caps;
+}
+
 /// The start of a time-reversed pass for every segment of `chain` from its current state: the
 /// filter's own where it is Smoothable, else one built from its estimate (q0, gravity, field).
 std::vector<StillPeriod> reversed_starts(Chain& chain, const std::vector<Smoothable*>& caps) {
@@ -128,18 +146,9 @@ RunSummary run_offline(Chain& forward, const ChainFactory& make_chain, SensorDri
   if (!(dt0 > 0.0)) dt0 = 0.01;
   const std::vector<StillPeriod> start = still.result();
 
-  const std::vector<Smoothable*> caps = smoothables(forward);
-  const std::size_t S = forward.segment_count();
   bool any = false;
-  for (std::size_t s = 0; s < S; ++s) {
-    if (caps[s]) {
-      any = true;
-    } else if (notes) {
-      notes->push_back(
-          "segment '" + forward.segment_name(s) +
-          "': its filter has no smoothing (no Smoothable capability): estimated causal");
-    }
-  }
+  const std::vector<Smoothable*> caps = smoothables_noted(forward, notes, &any);
+  const std::size_t S = forward.segment_count();
 
   double step_s = 0.0;
   auto timed_step = [&](Chain& chain, const Frame& f) -> const ChainOutput& {
@@ -260,18 +269,9 @@ RunSummary run_fixed_lag(Chain& forward, const ChainFactory& make_chain, SensorD
   if (!(dt0 > 0.0)) dt0 = 0.01;
   forward.initialise(still.result(), t_first - dt0);
 
-  const std::vector<Smoothable*> caps = smoothables(forward);
-  const std::size_t S = forward.segment_count();
   bool any = false;
-  for (std::size_t s = 0; s < S; ++s) {
-    if (caps[s]) {
-      any = true;
-    } else if (notes) {
-      notes->push_back("segment '" + forward.segment_name(s) +
-                       "': its filter has no smoothing (no Smoothable capability): estimated "
-                       "causal");
-    }
-  }
+  const std::vector<Smoothable*> caps = smoothables_noted(forward, notes, &any);
+  const std::size_t S = forward.segment_count();
   const std::size_t Ls =
       std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(lag_s / dt0)));
   const std::size_t B = std::max<std::size_t>(1, Ls / 2);
