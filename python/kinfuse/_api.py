@@ -1,6 +1,7 @@
 """kinfuse.run, simulate, plugins, plugin_parameters and conformance."""
 
 import json
+import math
 import os
 import re
 import shutil
@@ -12,8 +13,8 @@ import numpy as np
 import pandas as pd
 
 from . import _kinfuse
-from .errors import (DataError, KinfuseError, KinfuseNote, KinfuseWarning, PluginError,
-                     PluginNotFoundError)
+from .errors import (DataError, KinfuseError, KinfuseNote, KinfuseWarning, ParameterError,
+                     PluginError, PluginNotFoundError, UsageError)
 
 _DESCRIPTION_NONE, _DESCRIPTION_FILE, _DESCRIPTION_TEXT = 0, 1, 2
 
@@ -203,8 +204,27 @@ def events(estimates):
     return pd.DataFrame(estimates.attrs["events"], columns=list(_EVENT_COLUMNS))
 
 
+def _estimation_overrides(offline, lag_s):
+    """``offline=True`` / ``lag_s=L`` as the overrides ``--offline`` / ``--lag L`` stand for."""
+    if lag_s is None:
+        return ["mode=offline"] if offline else []
+    if offline:
+        raise UsageError("offline=True and lag_s= exclude each other: lag_s asks for fixed-lag "
+                         "estimation, offline for the whole recording")
+    try:
+        lag = float(lag_s)
+    except (TypeError, ValueError):
+        lag = math.nan
+    if not (0.0 < lag <= 60.0):
+        err = ParameterError(f"lag_s must be a window of more than 0 and at most 60 seconds, "
+                             f"got {lag_s!r}")
+        err.key = "lag_s"
+        raise err
+    return ["mode=fixed_lag", f"lag_s={lag!r}"]
+
+
 def run(config, recording, overrides=None, description=None, *, plugin_paths=None,
-        driver="csv", name=None):
+        driver="csv", name=None, offline=False, lag_s=None):
     """Runs a recording through the chain of a topology file, as ``kinfuse run``.
 
     ``recording`` is a file path (read by the ``driver`` plugin, ``csv`` by default), a pandas
@@ -213,6 +233,10 @@ def run(config, recording, overrides=None, description=None, *, plugin_paths=Non
     ``overrides`` are ``--set`` values: ``["*.filter=mekf"]`` or ``{"*.filter": "mekf"}``.
     ``description`` is a recording-description file, a dict or a YAML string (default: the
     ``<trial>_description.yaml`` next to a recording file, or the Recording's own).
+    ``offline=True`` estimates every sample from the whole recording, forward and backward
+    (``kinfuse run --offline``); ``lag_s=L`` from the recording up to L seconds later
+    (fixed-lag, ``--lag L``); the default is the causal estimate, as live use gets it, or the
+    topology's ``mode:`` (docs/offline.md).
 
     Returns a DataFrame with exactly the columns of ``PREFIX_estimates.csv`` (``root`` as a
     categorical of segment names); ``.attrs["summary"]`` has the run's counts and timings,
@@ -226,7 +250,7 @@ def run(config, recording, overrides=None, description=None, *, plugin_paths=Non
     Raises ConfigError, DataError, ParameterError, PluginError (kinfuse.errors).
     """
     config = os.fspath(config)
-    texts = _overrides(overrides)
+    texts = _overrides(overrides) + _estimation_overrides(offline, lag_s)
     paths = _paths(plugin_paths)
     if isinstance(recording, (str, os.PathLike)):
         kind, value = _description(description)

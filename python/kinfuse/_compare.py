@@ -119,7 +119,8 @@ def compare(variants, recordings, client=None, *, jobs=0, alignment_skip=2.0, sc
     """Runs every variant on every recording and scores it, as ``kinfuse compare``.
 
     ``variants`` maps a label to a topology file or ``(file, overrides)`` (overrides as for
-    run(): ``{"*.filter": "mekf"}``); ``recordings`` lists recording files (or
+    run(): ``{"*.filter": "mekf"}``; ``{"mode": "offline"}`` or ``{"mode": "fixed_lag",
+    "lag_s": 0.2}`` for a smoothed variant, docs/offline.md); ``recordings`` lists recording files (or
     ``(file, overrides)``; the overrides apply to every variant on that recording). Without
     ``client``, the jobs run on ``jobs`` threads (0 = all cores). With ``client`` (a
     ``dask.distributed.Client``), each recording x variant is one task, run and scored on a

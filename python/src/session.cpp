@@ -128,13 +128,15 @@ EstimatesTable run_assembled(const RunRequest& r, core::RunInputs inputs,
   const std::string name = inputs.recording_name.empty() ? inputs.recording : inputs.recording_name;
   core::eval::RunChecks checks(*run.chain, *run.driver, sink, name);
   checks.input().expect_description(run.description);
+  std::vector<std::string> smoother_notes;  // segments a smoothed run left causal
   const core::RunSummary summary =
-      core::run_recording(*run.chain, checks.driver(), checks.sink(), options);
+      core::run_assembled(run, checks.driver(), checks.sink(), options, &smoother_notes);
   sink.table.summary = summary;
   sink.table.warnings = checks.warnings();
   if (std::string w = core::eval::run_summary_warning(summary); !w.empty())
     sink.table.warnings.push_back(std::move(w));
   sink.table.notes = run.notes;
+  sink.table.notes.insert(sink.table.notes.end(), smoother_notes.begin(), smoother_notes.end());
   sink.table.feet = checks.detector().feet();
   sink.table.events = checks.detector().events();
   return std::move(sink.table);

@@ -1,7 +1,13 @@
 #include "cli_args.hpp"
 
+#include <cmath>
+#include <cstdio>
 #include <iostream>
 #include <string>
+
+#include "kinfuse/errors.hpp"
+#include "kinfuse/names.hpp"
+#include "kinfuse_core/smoothing_options.hpp"
 
 namespace kinfuse::cli {
 
@@ -63,6 +69,64 @@ int Command::usage_error(const std::string& why) const {
   std::cerr << "kinfuse " << name_ << ": " << why << "\n\n";
   help_(std::cerr, visible_);
   return 2;
+}
+
+void EstimationFlags::add_to(po::options_description& opts, bool with_offline) {
+  if (with_offline) {
+    opts.add_options()("offline", po::bool_switch(&offline),
+                       "offline estimation: every sample from the whole recording, forward and "
+                       "backward (docs/offline.md); same as --mode offline")(
+        "mode", po::value(&mode)->value_name("MODE"),
+        "causal (default: sample k from samples 0..k, as live use) | offline | fixed_lag "
+        "(overrides the topology's mode:)");
+  }
+  opts.add_options()("lag", po::value(&lag_s)->value_name("SECONDS"),
+                     "fixed-lag estimation: every sample from the recording up to SECONDS later "
+                     "(> 0, e.g. 0.2); outputs come SECONDS late");
+}
+
+std::vector<std::string> EstimationFlags::overrides(const po::variables_map& vm) {
+  lag_given = vm.count("lag") != 0;
+  std::vector<std::string> out;
+  core::EstimationMode m = core::EstimationMode::kCausal;
+  if (!mode.empty() && !core::parse_estimation_mode(mode, &m)) {
+    std::string best;
+    std::size_t best_distance = std::string::npos;
+    for (const char* name : {"causal", "offline", "fixed_lag"}) {
+      const std::size_t d = edit_distance(mode, name);
+      if (d < best_distance) {
+        best_distance = d;
+        best = name;
+      }
+    }
+    const bool close = best_distance <= std::max<std::size_t>(2, mode.size() / 3);
+    throw ParameterError("--mode", "--mode must be causal, offline or fixed_lag, got '" + mode +
+                                       "'" + (close ? ": did you mean '" + best + "'?" : ""));
+  }
+  if (offline && !mode.empty() && m != core::EstimationMode::kOffline) {
+    throw UsageError("--offline and --mode " + mode + " contradict each other");
+  }
+  if (offline) m = core::EstimationMode::kOffline;
+  if (lag_given) {
+    if (!std::isfinite(lag_s) || lag_s <= 0.0 || lag_s > 60.0) {
+      char value[64];
+      std::snprintf(value, sizeof value, "%g", lag_s);
+      throw ParameterError("--lag", std::string("--lag must be a window of more than 0 and at "
+                                                "most 60 seconds, got ") +
+                                        value);
+    }
+    if (offline || (!mode.empty() && m != core::EstimationMode::kFixedLag)) {
+      throw UsageError("--lag asks for fixed-lag estimation; it cannot be combined with " +
+                       std::string(offline ? "--offline" : "--mode " + mode));
+    }
+    char value[64];
+    std::snprintf(value, sizeof value, "%.17g", lag_s);
+    out.push_back("mode=fixed_lag");
+    out.push_back(std::string("lag_s=") + value);
+    return out;
+  }
+  if (offline || !mode.empty()) out.push_back(std::string("mode=") + core::to_string(m));
+  return out;
 }
 
 }  // namespace kinfuse::cli

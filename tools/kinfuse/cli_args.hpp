@@ -8,6 +8,7 @@
 #include <iosfwd>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace kinfuse::cli {
 
@@ -51,6 +52,23 @@ class Command {
   std::string name_;
   const boost::program_options::options_description& visible_;
   HelpPrinter help_;
+};
+
+/// The estimation flags of the commands that run a recording: `--offline`, `--lag SECONDS`
+/// (fixed-lag) and `--mode causal|offline|fixed_lag`, as the topology overrides they stand for.
+struct EstimationFlags {
+  bool offline = false;  ///< --offline
+  std::string mode;      ///< --mode, empty if not given
+  double lag_s = 0.0;    ///< --lag, if given
+  bool lag_given = false;
+
+  /// Adds the flags to `opts` (`with_offline`: --offline and --mode too; live takes --lag only).
+  void add_to(boost::program_options::options_description& opts, bool with_offline);
+  /// Reads whether --lag was given from `vm`, checks the values and returns the overrides
+  /// ("mode=...", "lag_s=...") to apply after the --set ones (they win). Throws ParameterError
+  /// naming the flag for a bad value (--lag not > 0, an unknown --mode) and UsageError for flags
+  /// that contradict each other (--offline with --lag).
+  std::vector<std::string> overrides(const boost::program_options::variables_map& vm);
 };
 
 }  // namespace kinfuse::cli

@@ -228,6 +228,12 @@ int cmd_live(int argc, char** argv) {
   inputs.plugin_paths.assign(plugin_paths.begin(), plugin_paths.end());
   core::AssembledRun run = core::assemble_run(inputs);
   for (const std::string& note : run.notes) std::cerr << "kinfuse live: note: " << note << "\n";
+  if (run.topology.smoothing.mode != core::EstimationMode::kCausal) {  // a stream has no end
+    std::cerr << "kinfuse live: note: the topology's mode: "
+              << core::to_string(run.topology.smoothing.mode) << " ("
+              << run.topology.smoothing_where
+              << ") is for a whole recording; kinfuse live estimates causally\n";
+  }
   core::Chain& chain = *run.chain;
 
   std::random_device rd;

@@ -62,7 +62,10 @@ void print_help(std::ostream& os, const po::options_description& opts) {
         "file beside the recording), else the one the driver carries, else\n"
         "<trial>_description.yaml next to FILE. Without --recording the driver is opened with\n"
         "an empty location: a generator (simulated_walk, or a plugin of yours) streams its\n"
-        "data, a file driver refuses. Outputs are written completely or not at all.\n\n"
+        "data, a file driver refuses. Outputs are written completely or not at all.\n"
+        "The estimate is causal unless asked otherwise: --offline (or the topology's\n"
+        "mode: offline) uses the whole recording, forward and backward; --lag SECONDS\n"
+        "estimates every sample from the recording up to SECONDS later (docs/offline.md).\n\n"
      << opts << "\nOverrides (--set, repeatable, applied in order):\n"
      << core::override_help();
 }
@@ -72,6 +75,7 @@ int cmd_run(int argc, char** argv) {
   std::string config, recording, out, description, driver_name;
   std::vector<std::string> overrides, plugin_paths, driver_params, recordings;
   bool quiet = false;
+  EstimationFlags estimation;
   po::options_description opts("options");
   opts.add_options()("help,h", "show this help")(
       "config,c", po::value(&config)->value_name("TOPOLOGY"), "topology file (configs/*.yaml)")(
@@ -91,10 +95,12 @@ int cmd_run(int argc, char** argv) {
       "a parameter of the driver (repeatable; kinfuse plugins show NAME lists them)")(
       "plugin-path", po::value(&plugin_paths)->value_name("DIR")->composing(), kPluginPathHelp)(
       "quiet,q", po::bool_switch(&quiet), "no progress bar and no summary line");
+  estimation.add_to(opts, true);
   po::variables_map vm;
   const Command command("run", opts, print_help);
   if (const auto exit_code = command.parse(argc, argv, vm)) return *exit_code;
   if (config.empty() || out.empty()) return command.usage_error("--config and --out are required");
+  for (std::string& o : estimation.overrides(vm)) overrides.push_back(std::move(o));
   for (const std::string& r : recordings) {
     recording += (recording.empty() ? "" : std::string(1, kLocationSeparator)) + r;
   }
@@ -129,25 +135,35 @@ int cmd_run(int argc, char** argv) {
   core::RunOptions options;
   options.progress = [&](double t, std::size_t frames) { progress.update(t, frames); };
   core::RunSummary summary;
+  std::vector<std::string> smoother_notes;  // segments left causal by a smoothed run
   core::eval::RunChecks checks(chain, *driver, outputs, recording);  // events, plausibility
   checks.input().expect_description(run.description);  // a calibration of another recording
   try {
-    summary = core::run_recording(chain, checks.driver(), checks.sink(), options);
+    summary = core::run_assembled(run, checks.driver(), checks.sink(), options, &smoother_notes);
   } catch (...) {
     progress.clear();
     throw;
   }
   progress.clear();
+  for (const std::string& note : smoother_notes) std::cerr << "kinfuse run: note: " << note << "\n";
   checks.finish(out, std::cerr);
   if (const std::string w = core::eval::run_summary_warning(summary); !w.empty())  // never silent
     std::cerr << "kinfuse run: warning: " << w << "\n";
   if (!quiet) {
     const std::string source =
         recording.empty() ? "driver " + run.driver_name + " (no recording file)" : recording;
+    const core::SmoothingOptions& smoothing = run.topology.smoothing;
+    std::string mode;  // nothing for the causal default
+    if (smoothing.mode == core::EstimationMode::kOffline) mode = " (offline)";
+    if (smoothing.mode == core::EstimationMode::kFixedLag) {
+      char lag[64];
+      std::snprintf(lag, sizeof lag, " (fixed lag %g s)", smoothing.lag_s);
+      mode = lag;
+    }
     std::printf(
-        "%s: %zu samples, %.2f s of recording, %zu root switches, %zu no-load samples, "
+        "%s: %zu samples%s, %.2f s of recording, %zu root switches, %zu no-load samples, "
         "%.3f s, real-time factor %.0f; wrote %s_estimates.csv, %s.mot, %s.sto\n",
-        source.c_str(), summary.samples, summary.duration_s, summary.root_switches,
+        source.c_str(), summary.samples, mode.c_str(), summary.duration_s, summary.root_switches,
         summary.no_load_samples, summary.wall_s, summary.realtime_factor, out.c_str(), out.c_str(),
         out.c_str());
   }

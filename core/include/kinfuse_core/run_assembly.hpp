@@ -21,6 +21,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -87,6 +88,10 @@ struct AssembledRun {
   Topology topology;                     ///< merged, overridden and checked
   ChosenDescription description;         ///< which description was applied
   std::unique_ptr<Chain> chain;          ///< built (unless RunInputs::build_chain is false)
+  /// Builds another chain like `chain`: the same topology, layout, loader and recording name
+  /// (the passes of a smoothed run, offline.hpp, need their own filters). Set with `chain`;
+  /// valid while `loader` lives.
+  std::function<std::unique_ptr<Chain>()> make_chain;
   /// Notes for the user, one line each: shadowed plugins, dropped parameters, the single-IMU
   /// mapping, topology entries a description hid. Not errors.
   std::vector<std::string> notes;
@@ -99,6 +104,13 @@ struct AssembledRun {
 /// (DataError naming the segment, its file:line, the plugins of that kind and a "did you mean"),
 /// and builds the chain. Throws DataError / ParameterError / LoaderError naming what is wrong.
 AssembledRun assemble_run(const RunInputs& inputs);
+
+/// Runs an assembled run to the end of `driver` (run.driver, or a wrapper of it such as the
+/// input check's) into `sink`, as the topology's `mode:` says (Topology::smoothing): causal,
+/// exactly run_recording(); offline or fixed_lag, run_recording_smoothed() with run.make_chain.
+/// The smoother's notes (segments left causal, ...) are appended to `notes` (may be null).
+RunSummary run_assembled(AssembledRun& run, SensorDriver& driver, OutputSink& sink,
+                         const RunOptions& options = {}, std::vector<std::string>* notes = nullptr);
 
 /// Checks that the plugins the topology names exist and are of the right kind (as
 /// assemble_run() does before building the chain).

@@ -22,6 +22,7 @@
 #include "kinfuse/params.hpp"
 #include "kinfuse/types.hpp"
 #include "kinfuse_core/config.hpp"
+#include "kinfuse_core/smoothing_options.hpp"
 
 namespace kinfuse::core {
 
@@ -171,6 +172,10 @@ struct Topology {
   StartupSpec startup;
   HeadingGaugeSpec heading_gauge;
   SwitchingSpec switching;
+  /// `mode:` (causal | offline | fixed_lag) and `lag_s:`: how a run of a whole recording uses
+  /// it (run_recording_smoothed(), offline.hpp). Anything that streams stays causal.
+  SmoothingOptions smoothing;
+  std::string smoothing_where;        ///< origin of `mode:` / `lag_s:` (file:line, or the --set)
   std::vector<SegmentSpec> segments;  ///< configuration order
   std::vector<JointSpec> joints;      ///< configuration order
   /// `filter_defaults:` parameters per Filter plugin name, applied beneath each segment's own
@@ -224,7 +229,8 @@ void apply_description_file(Topology& topology, const std::filesystem::path& pat
 ///   `<segment>.model_params.k[.k2]=v` or `<segment>.model_params={k: v}` (replaces the map),
 ///   `*.<...>` (every segment), `switching.policy=v` (drops the old policy's params, with a
 ///   note), `switching.params.k=v` or `switching.params={k: v}`, `startup.still_seconds=v`,
-///   `startup.heading=v`, `joints.<joint>.angles=v`, `driver.name=v`, `driver.params.k=v`.
+///   `startup.heading=v`, `joints.<joint>.angles=v`, `driver.name=v`, `driver.params.k=v`,
+///   `mode=causal|offline|fixed_lag`, `lag_s=S`.
 /// Throws DataError naming the override for an unknown segment or key (listing the known ones).
 void apply_override(Topology& topology, const Override& override_value);
 

@@ -220,8 +220,9 @@ RawParams Topology::filter_params_of(const SegmentSpec& segment) const {
 Topology parse_topology(const RawValue& root) {
   expect_map(root, "a topology file");
   check_keys(root,
-             {"kinfuse_topology", "name", "description", "plugin_paths", "driver", "startup",
-              "heading_gauge", "switching", "filter_defaults", "segments", "joints", "recording"},
+             {"kinfuse_topology", "name", "description", "plugin_paths", "driver", "mode", "lag_s",
+              "startup", "heading_gauge", "switching", "filter_defaults", "segments", "joints",
+              "recording"},
              "topology");
   const RawValue& version = require(root, "kinfuse_topology", "a topology file");
   if (expect_text(version, "kinfuse_topology") != "1") {
@@ -241,6 +242,18 @@ Topology parse_topology(const RawValue& root) {
     }
   }
   if (const RawValue* v = find_child(root, "driver")) parse_driver(*v, t.driver, "driver", t.notes);
+  if (const RawValue* v = find_child(root, "mode")) {
+    t.smoothing.mode = parse_mode(*v);
+    t.smoothing_where = v->where;
+  }
+  if (const RawValue* v = find_child(root, "lag_s")) {
+    t.smoothing.lag_s = parse_lag(*v);
+    if (t.smoothing.mode != EstimationMode::kFixedLag) {
+      t.notes.push_back(v->where + ": lag_s is used only with mode: fixed_lag (mode is " +
+                        to_string(t.smoothing.mode) + ")");
+    }
+    if (t.smoothing_where.empty()) t.smoothing_where = v->where;
+  }
   if (const RawValue* v = find_child(root, "startup")) parse_startup(*v, t.startup);
   if (const RawValue* v = find_child(root, "heading_gauge")) {
     parse_heading_gauge(*v, t.heading_gauge);

@@ -22,7 +22,8 @@ std::string expect_text(const RawValue& node, const std::string& what);
 double expect_number(const RawValue& node, const std::string& what);
 bool expect_bool(const RawValue& node, const std::string& what);
 RawParams expect_params(const RawValue& node, const std::string& what);
-/// Fails on a key of `map` that is not in `known`, listing the known ones.
+/// Fails on a key of `map` that is not in `known`, naming the closest (did_you_mean()) and
+/// listing the known ones.
 void check_keys(const RawValue& map, std::initializer_list<std::string_view> known,
                 const std::string& what);
 const RawValue& require(const RawValue& map, std::string_view key, const std::string& what);
@@ -68,6 +69,14 @@ double parse_still_seconds(const RawValue& node);
 /// heading_gauge.mode: true for gyro, false for none.
 bool parse_gauge_mode(const RawValue& node);
 double parse_gauge_interval(const RawValue& node);
+/// `mode:` (causal | offline | fixed_lag), with a "did you mean" for a near miss.
+EstimationMode parse_mode(const RawValue& node);
+/// `lag_s:` the fixed-lag window L, s: finite, > 0 and at most kMaxLagSeconds.
+double parse_lag(const RawValue& node);
+inline constexpr double kMaxLagSeconds = 60.0;
+/// ": did you mean 'X'?" for the name of `known` closest to `name` when it is close (at most a
+/// third of its letters differ, at least 2), else "".
+std::string did_you_mean(std::string_view name, std::initializer_list<std::string_view> known);
 
 /// "r_foot, r_shank, ...": the topology's segment names, for messages.
 std::string segment_list(const Topology& t);

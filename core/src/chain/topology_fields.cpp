@@ -4,6 +4,7 @@
 #include <limits>
 
 #include "kinfuse/errors.hpp"
+#include "kinfuse/names.hpp"
 #include "topology_detail.hpp"
 
 namespace kinfuse::core::topology_detail {
@@ -102,15 +103,48 @@ RawParams expect_params(const RawValue& node, const std::string& what) {
   return expect_map(node, what).entries;
 }
 
+std::string did_you_mean(std::string_view name, std::initializer_list<std::string_view> known) {
+  std::string_view best;
+  std::size_t best_distance = std::string::npos;
+  for (std::string_view k : known) {
+    const std::size_t d = edit_distance(name, k);
+    if (d < best_distance) {
+      best_distance = d;
+      best = k;
+    }
+  }
+  if (best.empty() || best_distance > std::max<std::size_t>(2, name.size() / 3)) return {};
+  return ": did you mean '" + std::string(best) + "'?";
+}
+
 void check_keys(const RawValue& map, std::initializer_list<std::string_view> known,
                 const std::string& what) {
   for (const auto& [key, value] : map.entries) {
     if (std::find(known.begin(), known.end(), key) == known.end()) {
       std::string list;
       for (std::string_view k : known) list += (list.empty() ? "" : ", ") + std::string(k);
-      fail(value, what + ": unknown key '" + key + "' (known: " + list + ")");
+      fail(value, what + ": unknown key '" + key + "'" + did_you_mean(key, known) +
+                      " (known: " + list + ")");
     }
   }
+}
+
+EstimationMode parse_mode(const RawValue& node) {
+  const std::string text = expect_text(node, "mode");
+  EstimationMode mode = EstimationMode::kCausal;
+  if (parse_estimation_mode(text, &mode)) return mode;
+  fail(node, "mode must be causal, offline or fixed_lag, got '" + text + "'" +
+                 did_you_mean(text, {"causal", "offline", "fixed_lag"}));
+}
+
+double parse_lag(const RawValue& node) {
+  const double v = expect_number(node, "lag_s");
+  if (!(v > 0.0) || v > kMaxLagSeconds) {
+    fail(node, "lag_s (the fixed-lag window) must be > 0 and at most " +
+                   std::to_string(static_cast<int>(kMaxLagSeconds)) + " s, got '" +
+                   expect_text(node, "lag_s") + "'");
+  }
+  return v;
 }
 
 const RawValue& require(const RawValue& map, std::string_view key, const std::string& what) {

@@ -94,6 +94,8 @@ std::string override_help() {
   line("startup.heading=per_segment|common", "start-up heading policy");
   line("heading_gauge.mode=none|gyro", "fix the common heading to gyro integration");
   line("heading_gauge.interval=S", "how often the gauge turns the chain back, s");
+  line("mode=causal|offline|fixed_lag", "estimation: causal (live), whole recording, fixed lag");
+  line("lag_s=S", "the fixed-lag window L, s (mode=fixed_lag)");
   line("joints.<joint>.angles=PRESET", preset_list());
   line("joints.<joint|*>.constraint=none|hinge|spherical", "joint constraint");
   line("joints.<joint|*>.constraint_params.KEY=V", "its parameters (docs/joint_constraints.md)");
@@ -191,11 +193,22 @@ void override_joint_angles(Topology& t, const Override& o, const std::string& te
 
 void apply_override(Topology& t, const Override& o) {
   const std::string text = join_path(o.path);
+  if (o.path.size() == 1 && o.path[0] == "mode") {
+    t.smoothing.mode = parse_mode(o.value);
+    t.smoothing_where = o.value.where;
+    return;
+  }
+  if (o.path.size() == 1 && o.path[0] == "lag_s") {
+    t.smoothing.lag_s = parse_lag(o.value);
+    t.smoothing_where = o.value.where;
+    return;
+  }
   if (o.path.size() < 2) {
-    fail(o.value, "override '" + text +
-                      "' must be <segment>.<key>=value, switching.*, "
-                      "startup.*, heading_gauge.*, "
-                      "joints.*, driver.*, filter_defaults.*");
+    fail(o.value,
+         "override '" + text + "' must be <segment>.<key>=value, mode=, lag_s=, " +
+             "switching.*, startup.*, heading_gauge.*, joints.*, driver.*, " + "filter_defaults.*" +
+             did_you_mean(o.path[0], {"mode", "lag_s", "switching", "startup", "heading_gauge",
+                                      "joints", "driver", "filter_defaults"}));
   }
   const std::string& head = o.path[0];
   if (head == "switching") return override_switching(t, o, text);

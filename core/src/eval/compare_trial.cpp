@@ -499,7 +499,8 @@ TrialResult run_trial(const VariantSpec& variant, const RecordingSpec& recording
     FirstPass first(run, joints, segments, options,
                     recording.path.empty() ? recording.name : recording.path.string());
     first.input().expect_description(run.description);
-    res.summary = run_recording(chain, first.driver(), first.sink());
+    std::vector<std::string> smoother_notes;  // segments a smoothed variant left causal
+    res.summary = run_assembled(run, first.driver(), first.sink(), {}, &smoother_notes);
     std::vector<Quat> q_we;
     first.finish(chain, options, res, q_we);
     const auto strides = events::strides_of(res.events, res.feet.size(), res.score_from_s);
@@ -514,6 +515,7 @@ TrialResult run_trial(const VariantSpec& variant, const RecordingSpec& recording
     for (const std::string& note : run.notes)  // what `kinfuse run` prints as a note, said here
       if (note.find("orientation corrections (no OrientationCorrectable") != std::string::npos)
         res.warnings.push_back(note);
+    for (std::string& note : smoother_notes) res.warnings.push_back(std::move(note));
     warn_inverted_flexion(res, joints);
   } catch (const std::exception& e) {
     TrialResult failed;

@@ -9,6 +9,7 @@
 #include "kinfuse_core/config.hpp"
 #include "kinfuse_core/file_recording.hpp"
 #include "kinfuse_core/input_checks.hpp"
+#include "kinfuse_core/offline.hpp"
 #include "kinfuse_core/output_guard.hpp"
 
 namespace kinfuse::core {
@@ -335,6 +336,11 @@ AssembledRun assemble_run(const RunInputs& in) {
       const std::string& name = in.recording_name.empty() ? in.recording : in.recording_name;
       run.chain = std::make_unique<Chain>(run.topology, layout, *run.loader,
                                           name.empty() ? "recording" : name);
+      // Copies (the AssembledRun is moved around); the loader is owned through a pointer.
+      run.make_chain = [topology = run.topology, layout_copy = layout, loader = run.loader.get(),
+                        chain_name = name.empty() ? std::string("recording") : name] {
+        return std::make_unique<Chain>(topology, layout_copy, *loader, chain_name);
+      };
       for (const std::string& n : run.chain->fallback_notes()) add_note(run.notes, n);
     }
   } catch (const ParameterError& e) {
@@ -345,6 +351,20 @@ AssembledRun assemble_run(const RunInputs& in) {
     throw DataError(e.what() + with_notes(run.notes));
   }
   return run;
+}
+
+RunSummary run_assembled(AssembledRun& run, SensorDriver& driver, OutputSink& sink,
+                         const RunOptions& options, std::vector<std::string>* notes) {
+  if (!run.chain) throw UsageError("run_assembled: the run was assembled without a chain");
+  const SmoothingOptions& smoothing = run.topology.smoothing;
+  if (smoothing.mode == EstimationMode::kCausal) {
+    return run_recording(*run.chain, driver, sink, options);
+  }
+  std::vector<std::string> smoother_notes;
+  const RunSummary summary = run_recording_smoothed(*run.chain, run.make_chain, driver, sink,
+                                                    options, smoothing, &smoother_notes);
+  if (notes != nullptr) notes->insert(notes->end(), smoother_notes.begin(), smoother_notes.end());
+  return summary;
 }
 
 }  // namespace kinfuse::core
