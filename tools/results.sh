@@ -7,7 +7,10 @@
 #     `kinfuse compare` for the shipped chains;
 #   - the single-IMU BROAD trials and the DIODEM arm from ../shared/data (skipped if missing);
 #   - cost: the filter and chain benchmarks (Google Benchmark, median CPU time) and one compare
-#     job's peak memory (/usr/bin/time -v).
+#     job's peak memory (/usr/bin/time -v), causal and offline, and the offline job's wall time
+#     as a ratio to the causal one's.
+#   The default chain and the single-IMU `vqf` are scored causally (what live use gets) and
+#   offline (`mode=offline`, docs/offline.md) side by side: variants NAME and NAME_offline.
 #
 # usage: tools/results.sh          the full set (a few minutes on 2 cores); writes docs/results.md
 #                                  and the headline block of README.md
@@ -115,19 +118,23 @@ compare_group() {
   run "$KINFUSE" compare --no-report -j "$JOBS" "${vars[@]}" "${recs[@]}" --out "$OUT/compare/$out"
 }
 default="default=$configs/lower_body_7.yaml"
+default_offline="default_offline=$configs/lower_body_7.yaml,mode=offline"
 paper="paper=$configs/lower_body_7_paper.yaml"
 magfree="magfree=$configs/lower_body_7_magfree.yaml"
 
 step "scoring the simulated walks"
 if ((ci)); then
-  compare_group ideal_homogeneous exact ideal_homogeneous "$default"
-  compare_group lab cal lab_calibrated "$default"
+  compare_group ideal_homogeneous exact ideal_homogeneous "$default" "$default_offline"
+  compare_group lab cal lab_calibrated "$default" "$default_offline"
 else
-  compare_group ideal_homogeneous exact ideal_homogeneous "$default" "$paper" "$magfree"
-  compare_group ideal_gait_lab exact ideal_gait_lab "$default" "$paper" "$magfree"
-  compare_group lab nominal lab_nominal "$default"
-  compare_group lab cal lab_calibrated "$default" "$paper" "$magfree"
-  compare_group lab_soft_tissue cal lab_soft_tissue_calibrated "$default" "$magfree"
+  compare_group ideal_homogeneous exact ideal_homogeneous "$default" "$default_offline" "$paper" \
+    "$magfree"
+  compare_group ideal_gait_lab exact ideal_gait_lab "$default" "$default_offline" "$paper" \
+    "$magfree"
+  compare_group lab nominal lab_nominal "$default" "$default_offline"
+  compare_group lab cal lab_calibrated "$default" "$default_offline" "$paper" "$magfree"
+  compare_group lab_soft_tissue cal lab_soft_tissue_calibrated "$default" "$default_offline" \
+    "$magfree"
 fi
 
 # Real recordings (read in place from ../shared/data).
@@ -139,7 +146,7 @@ fi
 if ((${#broad[@]} > 0)); then
   step "scoring BROAD ($((${#broad[@]} / 2)) trials)"
   single=$configs/single_segment.yaml
-  vars=(--variant "vqf=$single")
+  vars=(--variant "vqf=$single" --variant "vqf_offline=$single,mode=offline")
   ((ci)) || vars+=(--variant "model_ekf=$single,*.filter=model_ekf")
   run "$KINFUSE" compare --no-report -j "$JOBS" "${vars[@]}" "${broad[@]}" --out "$OUT/compare/broad"
 else
@@ -148,7 +155,7 @@ fi
 if ((ci == 0)) && [[ -f $shared/data/diodem_arm/trial1.csv ]]; then
   step "scoring the DIODEM arm"
   run "$KINFUSE" compare --no-report -j "$JOBS" --variant "default=$configs/diodem_arm.yaml" \
-    --recording "$shared/data/diodem_arm/trial1.csv" --out "$OUT/compare/diodem_arm"
+    --variant "default_offline=$configs/diodem_arm.yaml,mode=offline" --recording "$shared/data/diodem_arm/trial1.csv" --out "$OUT/compare/diodem_arm"
 fi
 
 step "peak memory of one compare job"
@@ -156,6 +163,13 @@ first=${trials[0]%%:*}
 /usr/bin/time -v "$KINFUSE" compare --no-report -j 1 --variant "$default" \
   --recording "$OUT/sim/ideal_homogeneous/$first.csv" --out "$OUT/memory" >>"$log" 2>"$OUT/memory.time" ||
   { echo "results: the memory run failed (see $OUT/memory.time)" >&2; exit 1; }
+/usr/bin/time -v "$KINFUSE" compare --no-report -j 1 --variant "$default_offline" \
+  --recording "$OUT/sim/ideal_homogeneous/$first.csv" --out "$OUT/memory_offline" >>"$log" \
+  2>"$OUT/memory_offline.time" ||
+  { echo "results: the offline memory run failed (see $OUT/memory_offline.time)" >&2; exit 1; }
+step "wall time of one offline compare job against the causal one"
+run "$KINFUSE" compare --no-report -j 1 --variant "$default" --variant "$default_offline" \
+  --recording "$OUT/sim/ideal_homogeneous/$first.csv" --out "$OUT/offline_cost"
 
 if ((ci == 0)); then
   step "benchmarks"

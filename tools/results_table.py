@@ -25,9 +25,13 @@ SIM_CASES = [
 ]
 CHAINS = {
     "default": "`lower_body_7.yaml`",
+    "default_offline": "`lower_body_7.yaml`, offline (`mode=offline`)",
     "paper": "`lower_body_7_paper.yaml`",
     "magfree": "`lower_body_7_magfree.yaml`",
 }
+# A variant NAME_offline is NAME estimated offline (docs/offline.md): the headline shows it in
+# the offline column beside NAME's causal figure.
+OFFLINE = "_offline"
 
 
 def whole_trial_rows(path):
@@ -92,6 +96,17 @@ def peak_memory(path):
     return int(m.group(1)) / 1024 if m else None
 
 
+def offline_wall_ratio(path):
+    """Wall time of the offline variant over the causal one in a compare's cost.csv."""
+    if not os.path.exists(path):
+        return None
+    with open(path, newline="") as f:
+        wall = {r["variant"]: float(r["wall_s"]) for r in csv.DictReader(f)}
+    if "default" not in wall or "default" + OFFLINE not in wall or wall["default"] <= 0:
+        return None
+    return wall["default" + OFFLINE] / wall["default"]
+
+
 def main():
     ap = argparse.ArgumentParser()
     for k in ("out", "doc", "commit", "date", "machine", "load", "minutes", "ci", "trials"):
@@ -100,7 +115,15 @@ def main():
     a = ap.parse_args()
     ci = a.ci == "1"
     trials = a.trials.split()
+    # headline: (what, {"causal": figures, "offline": figures}) in the order of first mention
     lines, headline, missing = [], [], []
+
+    def put(what, mode, figures):
+        for w, modes in headline:
+            if w == what:
+                modes[mode] = figures
+                return
+        headline.append((what, {mode: figures}))
     add = lines.append
 
     add("# Results")
@@ -144,9 +167,11 @@ def main():
             row = (f"| {what} | {CHAINS.get(v, v)} | {s['walks']} | {s['flex']} | {s['add']} | "
                    f"{s['rot']} | {s['seg']} |")
             add(row)
-            if v == "default" and case in ("ideal_homogeneous", "lab_calibrated",
-                                           "lab_soft_tissue_calibrated", "lab_nominal"):
-                headline.append((what, s))
+            if v in ("default", "default" + OFFLINE) and case in (
+                    "ideal_homogeneous", "lab_calibrated", "lab_soft_tissue_calibrated",
+                    "lab_nominal"):
+                put(what + ", default chain", "offline" if v.endswith(OFFLINE) else "causal",
+                    f"flexion {s['flex']}°, segments {s['seg']}°")
     add("")
 
     calib = []
@@ -176,10 +201,11 @@ def main():
                 continue
             cells = [f"{vals[t]:.2f}" if t in vals else "–" for t in trials_b]
             mean = statistics.mean(vals.values())
-            add(f"| `{v}` | " + " | ".join(cells) + f" | {mean:.2f} |")
-            if v == "vqf":
-                headline.append(("BROAD, one IMU, `vqf`", {"broad": f"{mean:.2f}",
-                                                           "n": len(vals)}))
+            label = f"`{v[:-len(OFFLINE)]}`, offline" if v.endswith(OFFLINE) else f"`{v}`"
+            add(f"| {label} | " + " | ".join(cells) + f" | {mean:.2f} |")
+            if v in ("vqf", "vqf" + OFFLINE):
+                put("BROAD, one IMU, `vqf`", "offline" if v.endswith(OFFLINE) else "causal",
+                    f"mean orientation error {mean:.2f}° over {len(vals)} trials")
         add("")
     arm = os.path.join(a.out, "compare", "diodem_arm", "metrics.csv")
     if os.path.exists(arm):
@@ -189,14 +215,24 @@ def main():
         add("The 5-segment arm of the DIODEM set-up (rigid IMUs, optical reference, 66 s), read in "
             "place from `../shared/data/diodem_arm`: segment orientation error.")
         add("")
-        add("| " + " | ".join(r["target"] for r in rows) + " | mean |")
-        add("| " + " | ".join("---" for _ in rows) + " | --- |")
-        if rows:
-            vals = [float(r["median"]) for r in rows]
-            add("| " + " | ".join(f"{v:.2f}" for v in vals) + f" | {statistics.mean(vals):.2f} |")
-            headline.append(("DIODEM arm, 5 segments", {"arm": f"{statistics.mean(vals):.2f} / "
-                                                               f"{max(vals):.2f}"}))
-        else:
+        targets = []
+        for r in rows:
+            if r["target"] not in targets:
+                targets.append(r["target"])
+        add("| estimate | " + " | ".join(targets) + " | mean |")
+        add("| --- | " + " | ".join("---" for _ in targets) + " | --- |")
+        for v in variants_of(rows):
+            by_target = {r["target"]: float(r["median"]) for r in rows if r["variant"] == v}
+            vals = [by_target[t] for t in targets if t in by_target]
+            if not vals:
+                continue
+            mode = "offline" if v.endswith(OFFLINE) else "causal"
+            add(f"| {mode} | " + " | ".join(f"{by_target[t]:.2f}" if t in by_target else "–"
+                                            for t in targets) +
+                f" | {statistics.mean(vals):.2f} |")
+            put("DIODEM arm, 5 segments", mode, "segment orientation mean / worst "
+                f"{statistics.mean(vals):.2f} / {max(vals):.2f}°")
+        if not rows:
             missing.append("diodem_arm")
         add("")
 
@@ -214,7 +250,7 @@ def main():
         unit = "µs" if unit == "us" else unit
         costs.append((f"7-segment chain step, {chain_labels.get(key, key)}", f"{t:.2f} {unit}"))
         if key == "default_config":
-            headline.append(("7-segment chain step, `lower_body_7.yaml`", {"cost": f"{t:.2f} {unit}"}))
+            put("7-segment chain step, `lower_body_7.yaml`", "causal", f"{t:.2f} {unit}")
     for name, t, unit in bench_medians(os.path.join(a.out, "bench_calib.json")):
         costs.append(("`kinfuse calibrate` core, 2 min of 7 segments (`bench_calib`)",
                       f"{t:.0f} {unit}"))
@@ -227,23 +263,28 @@ def main():
     else:
         costs.append((f"peak memory, one `kinfuse compare` job ({a.minutes}-min walk, default "
                       "chain, `/usr/bin/time -v`)", f"{mem:.0f} MB"))
+    mem_offline = peak_memory(os.path.join(a.out, "memory_offline.time"))
+    if mem_offline is not None:
+        costs.append(("peak memory, the same job offline (`mode=offline`)",
+                      f"{mem_offline:.0f} MB"))
+    walls = offline_wall_ratio(os.path.join(a.out, "offline_cost", "cost.csv"))
+    if walls is not None:
+        costs.append((f"wall time of an offline `kinfuse compare` job / the causal one "
+                      f"({a.minutes}-min walk, default chain, one run)", f"{walls:.2f}"))
+    if mem is not None and mem_offline is not None:
+        put(f"peak memory, one {a.minutes}-min compare job", "causal", f"{mem:.0f} MB")
+        put(f"peak memory, one {a.minutes}-min compare job", "offline", f"{mem_offline:.0f} MB")
     add("| what | cost |")
     add("| --- | --- |")
     for what, c in costs:
         add(f"| {what} | {c} |")
     add("")
 
-    # The headline rows the README shows.
-    head = ["| case | result |", "| --- | --- |"]
-    for what, s in headline:
-        if "flex" in s:
-            head.append(f"| {what}, default chain | flexion {s['flex']}°, segments {s['seg']}° |")
-        elif "broad" in s:
-            head.append(f"| {what} | mean orientation error {s['broad']}° over {s['n']} trials |")
-        elif "arm" in s:
-            head.append(f"| {what} | segment orientation mean / worst {s['arm']}° |")
-        else:
-            head.append(f"| {what} | {s['cost']} |")
+    # The headline rows the README shows: the causal estimate (what live use gets) and the
+    # offline one (the whole recording, docs/offline.md) side by side.
+    head = ["| case | causal | offline |", "| --- | --- | --- |"]
+    for what, modes in headline:
+        head.append(f"| {what} | {modes.get('causal', '–')} | {modes.get('offline', '–')} |")
     add("## Headline")
     add("")
     lines.extend(head)
