@@ -8,7 +8,7 @@
 #   1 kHz aggregate  one datagram per source and frame (7 IMUs, 2 insoles, the reference),
 #                    100 frames/s = 1000 datagrams/s
 #   1 kHz frames     one datagram per frame, the walk at 10x: 1000 frames/s
-# The fixed-lag smoother does not exist (kinfuse live --lag is refused): no lag rows.
+# kinfuse live runs causally (its --lag is refused): no lag rows.
 #
 # usage: bench/live/live_bench.sh [BUILD_DIR] [SECONDS]   (default build/release, 30 s per case)
 # environment: PORT=47310 (and PORT+1), CPU= (pin both processes with taskset -c CPU)

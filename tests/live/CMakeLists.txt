@@ -28,9 +28,9 @@ kinfuse_warnings(test_live_cli)
 target_compile_options(test_live_cli PRIVATE -Wno-restrict)
 gtest_discover_tests(test_live_cli DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${kinfuse_timeout_120})
 
-# --lag (fixed-lag smoothing) is refused with a message saying why.
+# --lag (fixed-lag estimation) is refused with a message saying why: live runs causally.
 add_test(NAME live_cli_lag_is_refused
   COMMAND kinfuse live --config ${PROJECT_SOURCE_DIR}/configs/lower_body_7.yaml
           --listen udp://127.0.0.1:0 --lag 0.1)
 set_tests_properties(live_cli_lag_is_refused PROPERTIES
-  PASS_REGULAR_EXPRESSION "--lag: fixed-lag smoothing is not available")
+  PASS_REGULAR_EXPRESSION "--lag: kinfuse live runs the chain causally")

@@ -181,7 +181,8 @@ int cmd_live(int argc, char** argv) {
       "stop after S seconds of wall-clock time (default: at the end-of-stream datagram or "
       "Ctrl-C)")("max-delay", po::value(&max_delay_ms)->value_name("MS"),
                  "longest a frame waits for a missing or reordered datagram (default 20 ms)")(
-      "lag", po::value(&lag)->value_name("S"), "fixed-lag smoothing (not available: refused)")(
+      "lag", po::value(&lag)->value_name("S"),
+      "fixed-lag estimation (refused: live runs causally; kinfuse run --lag S on a recording)")(
       "set,s", po::value(&overrides)->value_name("KEY=VALUE")->composing(),
       "override a configuration value (see below)")(
       "plugin-path", po::value(&plugin_paths)->value_name("DIR")->composing(), kPluginPathHelp)(
@@ -191,8 +192,8 @@ int cmd_live(int argc, char** argv) {
   if (const auto exit_code = command.parse(argc, argv, vm)) return *exit_code;
   if (vm.count("lag") != 0) {
     return command.usage_error(
-        "--lag: fixed-lag smoothing is not available; kinfuse live runs the chain causally "
-        "(every frame is published as soon as it is stepped)");
+        "--lag: kinfuse live runs the chain causally (every frame is published as soon as it is "
+        "stepped); the fixed-lag estimate of a recording is kinfuse run --lag S");
   }
   if (config.empty() || listen.empty()) {
     return command.usage_error("--config and --listen are required");
