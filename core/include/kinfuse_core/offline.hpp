@@ -8,22 +8,12 @@
 #include <string_view>
 #include <vector>
 #include "kinfuse_core/chain.hpp"
+#include "kinfuse_core/smoothing_options.hpp"
 
 namespace kinfuse::core {
 
-/// How a run uses the recording: causal (sample k from samples 0..k: live use, the default),
-/// offline (the whole recording, forward and backward), fixed_lag (sample k from 0..k+L).
-enum class EstimationMode { kCausal, kOffline, kFixedLag };
-
-/// "causal" / "offline" / "fixed_lag"; false for anything else.
-bool parse_estimation_mode(std::string_view text, EstimationMode* mode);
-const char* to_string(EstimationMode mode);
-
-/// What a smoothed run is asked for (Topology::smoothing; `mode:` and `lag_s:` keys).
-struct SmoothingOptions {
-  EstimationMode mode = EstimationMode::kCausal;
-  double lag_s = 0.2;  ///< kFixedLag: the window L, s (> 0)
-};
+// EstimationMode, parse_estimation_mode(), to_string() and SmoothingOptions live in
+// smoothing_options.hpp, so that the topology (Topology::smoothing) can carry them.
 
 /// Builds a fresh chain of the same topology and layout (the backward pass needs its own filters).
 using ChainFactory = std::function<std::unique_ptr<Chain>()>;
