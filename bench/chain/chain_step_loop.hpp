@@ -41,15 +41,17 @@ inline std::vector<Frame> synthetic_frames(const RecordingLayout& layout, std::s
 }
 
 /// Times chain steps of configs/lower_body_7.yaml with `overrides` applied, cycling through
-/// 20 s of synthetic frames (time kept increasing across cycles).
-inline void run_chain_steps(benchmark::State& state, std::vector<std::string> overrides) {
+/// 20 s of synthetic frames (time kept increasing across cycles). Without `insoles` the
+/// recording has no insole streams (the feet's contacts then come from their IMUs).
+inline void run_chain_steps(benchmark::State& state, std::vector<std::string> overrides,
+                            bool insoles = true) {
   core::TopologyRequest req;
   req.topology = std::string(KINFUSE_SOURCE_DIR) + "/configs/lower_body_7.yaml";
   req.overrides = std::move(overrides);
   const core::Topology topology = core::assemble_topology(req);
   RecordingLayout layout;
   for (const auto& s : topology.segments) layout.imu_sources.push_back(s.imu);
-  layout.insole_sources = {"r_insole", "l_insole"};
+  if (insoles) layout.insole_sources = {"r_insole", "l_insole"};
   core::PluginLoader loader(core::PluginLoader::default_search_paths({KINFUSE_PLUGIN_OUTPUT_DIR}));
   core::Chain chain(topology, layout, loader, "synthetic");
   const std::vector<Frame> frames = synthetic_frames(layout, 2000);

@@ -7,7 +7,9 @@
 // `mag_auto_every_segment`: the default with `magnetometer: auto` on every segment;
 // `mag_off_feet_shanks`: the default before (feet and shanks `off`, no field test);
 // `mag_off_every_segment` / `mag_off_heading_gauge`: no field at all, without / with the gauge.
-// Target: constrained <= 1.5x unconstrained.
+// `insole_contacts` / `imu_contacts`: the default with switching policy imu_stance on a
+// recording with insoles (toe_off's decisions) and on one without (contacts from the IMUs).
+// Target: constrained <= 1.5x unconstrained; imu_contacts <= 1.1x insole_contacts.
 #include "chain_step_loop.hpp"
 
 namespace {
@@ -45,6 +47,16 @@ const std::vector<std::string> kMagOff = {"*.magnetometer=off"};
 const std::vector<std::string> kGauge = {"*.magnetometer=off", "heading_gauge.mode=gyro"};
 BENCHMARK_CAPTURE(chain_step, mag_off_every_segment, kMagOff)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(chain_step, mag_off_heading_gauge, kGauge)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
+namespace {
+
+void contacts_step(benchmark::State& state, bool insoles) {
+  kinfuse::bench::run_chain_steps(state, {"switching.policy=imu_stance"}, insoles);
+}
+BENCHMARK_CAPTURE(contacts_step, insole_contacts, true)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(contacts_step, imu_contacts, false)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

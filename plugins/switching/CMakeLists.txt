@@ -1,7 +1,8 @@
-# SwitchingPolicy plugins `toe_off`, `max_load`, `fixed`: the logic in a static library that
+# SwitchingPolicy plugins `toe_off`, `max_load`, `fixed`, `imu_stance`: the logic in a static library that
 # tests link directly, the registry in the plugin module.
 add_library(kinfuse_switching_impl STATIC
-  src/load_monitor.cpp src/toe_off_policy.cpp src/max_load_policy.cpp src/fixed_policy.cpp)
+  src/load_monitor.cpp src/toe_off_policy.cpp src/max_load_policy.cpp src/fixed_policy.cpp
+  src/foot_contact.cpp src/imu_stance_policy.cpp)
 target_include_directories(kinfuse_switching_impl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(kinfuse_switching_impl PUBLIC kinfuse_sdk)
 set_target_properties(kinfuse_switching_impl PROPERTIES

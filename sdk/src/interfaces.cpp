@@ -23,6 +23,7 @@ FileRecordingDriver::~FileRecordingDriver() = default;
 SegmentModel::~SegmentModel() = default;
 SensorDriver::~SensorDriver() = default;
 SwitchingPolicy::~SwitchingPolicy() = default;
+ImuContactPolicy::~ImuContactPolicy() = default;
 
 OrientationCorrectable* orientation_correction(Filter& filter) {
   return dynamic_cast<OrientationCorrectable*>(&filter);
@@ -34,6 +35,10 @@ HeadingShiftable* heading_shift(Filter& filter) {
 
 OrientationFollower* orientation_follower(Filter& filter) {
   return dynamic_cast<OrientationFollower*>(&filter);
+}
+
+ImuContactPolicy* imu_contacts(SwitchingPolicy& policy) {
+  return dynamic_cast<ImuContactPolicy*>(&policy);
 }
 
 FileRecordingDriver* file_recording_driver(SensorDriver& driver) {

@@ -31,7 +31,8 @@ endforeach()
 kinfuse_warnings(test_chain_engine)
 gtest_discover_tests(test_chain_engine DISCOVERY_TIMEOUT 60 PROPERTIES LABELS quick)
 
-add_executable(test_chain_real test_real_chains.cpp test_bad_recordings.cpp test_step_alloc.cpp)
+add_executable(test_chain_real test_real_chains.cpp test_bad_recordings.cpp test_step_alloc.cpp
+  test_contacts.cpp)
 target_include_directories(test_chain_real PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/tests/support/include)
 target_link_libraries(test_chain_real PRIVATE kinfuse_engine kinfuse_test_alloc_counter
   GTest::gtest_main)

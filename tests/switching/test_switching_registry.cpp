@@ -1,5 +1,5 @@
-// The plugin module kinfuse_switching exports a registry listing toe_off, max_load and fixed
-// whose factories build working objects from validated parameters.
+// The plugin module kinfuse_switching exports a registry listing toe_off, max_load, fixed and
+// imu_stance whose factories build working objects from validated parameters.
 #include <dlfcn.h>
 #include <gtest/gtest.h>
 
@@ -18,13 +18,13 @@ const PluginLibraryInfo* load_registry() {
 }
 using testing::find_class;
 
-TEST(SwitchingRegistry, ListsToeOffMaxLoadFixedAsSwitchingPolicies) {
+TEST(SwitchingRegistry, ListsToeOffMaxLoadFixedImuStanceAsSwitchingPolicies) {
   const PluginLibraryInfo* info = load_registry();
   ASSERT_NE(info, nullptr) << dlerror();
   EXPECT_EQ(info->sdk_major, KINFUSE_SDK_VERSION_MAJOR);
   EXPECT_STREQ(info->abi_tag, kAbiTag);
-  ASSERT_EQ(info->class_count, 3u);
-  for (const char* name : {"toe_off", "max_load", "fixed"}) {
+  ASSERT_EQ(info->class_count, 4u);
+  for (const char* name : {"toe_off", "max_load", "fixed", "imu_stance"}) {
     const PluginClassInfo* c = find_class(*info, name);
     ASSERT_NE(c, nullptr) << name;
     EXPECT_EQ(c->kind, PluginKind::kSwitchingPolicy) << name;

@@ -67,6 +67,9 @@ struct ChainOutput {
   std::string_view root_name;  ///< its name (points into the Chain: valid while it lives)
   bool no_load = false;        ///< no loaded foot: the root is the policy's guess
   bool switched = false;       ///< the root changed at this step
+  /// per root candidate, when the switching policy finds contacts from the IMUs (SDK
+  /// ImuContactPolicy; empty otherwise): in contact, and the latest heel strike and toe-off
+  std::vector<CandidateContact> contacts;
 };
 
 /// Averages the first samples of each segment's IMU, rotated into the segment frame, into a
@@ -143,8 +146,12 @@ class Chain {
 
   /// What the chain falls back to for want of data, one line each (empty when nothing): a
   /// switching policy that follows the foot loading with no root candidate fed by insole data
-  /// keeps its first root on every sample, and says so here.
+  /// keeps its first root on every sample, and says so here; a policy with IMU contacts says
+  /// which candidates' contacts come from insoles and which from IMUs.
   std::vector<std::string> fallback_notes() const;
+  /// The root candidates (indices into the candidates) whose contacts the switching policy
+  /// finds from their IMUs (ChainOutput::contacts); empty without that capability.
+  std::vector<std::size_t> imu_contact_candidates() const;
 
   /// Access to the plugins (for tests and diagnostics).
   Filter& filter(std::size_t s);

@@ -7,6 +7,12 @@
 // the run's `switching.params` (defaults 0.05 and 0.02 of W, those of the in-tree policies).
 //
 // The core includes no plugin: the rule is re-implemented here, on the same parameters.
+//
+// Without insoles, a switching policy that finds the contacts from the foot IMUs (SDK
+// ImuContactPolicy, e.g. imu_stance) reports each foot's heel strikes and toe-offs in
+// ChainOutput::contacts; the detector takes them from the chain's outputs (write()), for the
+// feet feet_of(chain, layout) lists with `insole` empty. Those events may be placed up to a
+// few tenths of a second before the output that reports them (found once the rocker is past).
 // docs/evaluation.md ("Gait events") describes the CSV and the gait parameters.
 #pragma once
 
@@ -18,6 +24,7 @@
 
 #include "kinfuse/sensor_driver.hpp"
 #include "kinfuse/types.hpp"
+#include "kinfuse_core/chain.hpp"
 #include "kinfuse_core/topology.hpp"
 
 namespace kinfuse::core::events {
@@ -28,12 +35,14 @@ enum class GaitEventKind { kHeelStrike, kToeOff };
 /// "heel_strike" / "toe_off".
 const char* to_string(GaitEventKind kind);
 
-/// One foot with an insole: the segment it loads and the insole source.
+/// One foot with an insole (the segment it loads and the insole source), or one whose contacts
+/// the chain finds from its IMU (`insole` empty, `candidate` its root-candidate index).
 struct FootSource {
   std::string segment;   ///< segment name (r_foot)
-  std::string insole;    ///< insole source (r_insole)
+  std::string insole;    ///< insole source (r_insole); empty: events from the IMU
   int insole_index = 0;  ///< into Frame::insoles
   int side = 0;          ///< +1 right, -1 left, 0 unknown (from the segment's name)
+  int candidate = -1;    ///< root-candidate index for IMU events (ChainOutput::contacts), else -1
 };
 
 /// One event: time of the first frame in the new state.
@@ -61,13 +70,21 @@ EventThresholds thresholds_of(const Topology& topology);
 /// The segments with an insole that the layout has, in configuration order.
 std::vector<FootSource> feet_of(const Topology& topology, const RecordingLayout& layout);
 
-/// Detects events frame by frame (time order). Memory: the events found (a few per stride).
-class GaitEventDetector {
+/// feet_of(chain.topology(), layout), then the root candidates whose contacts the chain's
+/// switching policy finds from their IMUs (Chain::imu_contact_candidates()).
+std::vector<FootSource> feet_of(const Chain& chain, const RecordingLayout& layout);
+
+/// Detects events frame by frame (time order), and from the chain's outputs for IMU feet.
+/// Memory: the events found (a few per stride).
+class GaitEventDetector final : public OutputSink {
  public:
   GaitEventDetector() = default;
   GaitEventDetector(std::vector<FootSource> feet, EventThresholds thresholds);
-  /// One frame; appends any events of this frame to events().
+  /// One frame; appends any insole events of this frame to events().
   void add(const Frame& frame);
+  /// One chain output: the IMU feet's new heel strikes and toe-offs (ChainOutput::contacts),
+  /// inserted in time order.
+  void write(const ChainOutput& output) override;
   const std::vector<FootSource>& feet() const { return feet_; }
   const std::vector<GaitEvent>& events() const { return events_; }
   /// True when foot i is loaded after the last frame.
@@ -85,6 +102,7 @@ class GaitEventDetector {
   bool estimate_weight_ = true;
   double weight_ = kMissing;
   std::vector<char> loaded_;
+  std::vector<double> last_hs_, last_to_;  // per foot: the IMU events already taken
   std::vector<GaitEvent> events_;
   std::size_t frames_ = 0;
   double t_first_ = kMissing, t_last_ = kMissing;

@@ -242,8 +242,10 @@ void check_topology(const Topology& topology);
 
 /// Checks that every IMU and insole source the topology names is in `layout` (before reading
 /// data). Throws DataError naming the segment, its file:line and the sources the recording has.
+/// With `insoles_optional` (a switching policy that finds contacts from the IMUs, or a pass that
+/// reads no insole) an insole the recording lacks is no error: that foot has no insole data.
 void check_layout(const Topology& topology, const RecordingLayout& layout,
-                  std::string_view recording_name);
+                  std::string_view recording_name, bool insoles_optional = false);
 
 /// A topology for one recording (the topology half of RunInputs, run_assembly.hpp).
 struct TopologyRequest {

@@ -87,7 +87,7 @@ CalibrationInput read_calibration_input(const CalibrationRequest& request) {
   in.description_text = driver->recording_description();
   read_chosen_description(run.description, in);
   in.topology = std::move(run.topology);
-  check_layout(in.topology, driver->layout(), request.recording.string());
+  check_layout(in.topology, driver->layout(), request.recording.string(), true);  // no insole read
   in.recording = request.recording.string();
 
   const RecordingLayout& layout = driver->layout();

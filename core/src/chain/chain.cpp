@@ -158,13 +158,20 @@ struct Chain::Impl {
   std::vector<std::vector<WalkStep>> walks;  ///< one per candidate
   std::shared_ptr<SwitchingPolicy> policy;
   std::vector<double> loads;  ///< per candidate, refilled each step
+  // Contacts from the IMUs (the policy's ImuContactPolicy capability, nullptr without it).
+  ImuContactPolicy* contacts = nullptr;
+  std::vector<CandidateMotion> motion;  ///< per candidate, refilled each step
+  bool root_free = false;               ///< this step's root runs as a free base
+  InsoleSample root_cop;                ///< this step's contact point from the policy (NaN: none)
   ChainOutput out;
   bool initialised = false;
   double t_previous = kMissing;
   int last_root = -1;
   std::string recording_name;  ///< the recording, in notes
 
+  void build_policy(PluginLoader& loader);
   void build_plugins(PluginLoader& loader, const RecordingLayout& layout);
+  void decide_root(const Frame& frame, double dt, RootDecision* d);
   void build_joints();
   void build_walks();
   void build_constraints();
@@ -213,6 +220,20 @@ void Chain::Impl::build_plugins(PluginLoader& loader, const RecordingLayout& lay
     rt.insole = spec.insole.empty() ? -1 : index_of(layout.insole_sources, spec.insole);
     follow.push_back(make_follow_feed(*rt.filter, spec, rt.q_si, layout));
   }
+  loads.assign(candidates.size(), kMissing);
+  if (contacts != nullptr) {
+    std::vector<std::uint8_t> has_load, has_imu;
+    for (std::size_t c : candidates) {
+      has_load.push_back(segments[c].insole >= 0 ? 1 : 0);
+      has_imu.push_back(segments[c].imu >= 0 ? 1 : 0);
+    }
+    contacts->configure_sources(has_load, has_imu);
+    motion.assign(candidates.size(), CandidateMotion{});
+    out.contacts.assign(candidates.size(), CandidateContact{});
+  }
+}
+
+void Chain::Impl::build_policy(PluginLoader& loader) {
   for (std::size_t s = 0; s < topology.segments.size(); ++s) {
     if (topology.segments[s].root) candidates.push_back(s);
   }
@@ -222,7 +243,33 @@ void Chain::Impl::build_plugins(PluginLoader& loader, const RecordingLayout& lay
       topology.switching.policy, topology.switching.params,
       "switching policy " + topology.switching.policy + where_of(topology.switching.where));
   policy->configure(names, topology.body_weight_n());
-  loads.assign(candidates.size(), kMissing);
+  contacts = imu_contacts(*policy);
+}
+
+void Chain::Impl::decide_root(const Frame& frame, double dt, RootDecision* d) {
+  // The switching policy names the root from the candidates' loads (NaN: no insole / missing)
+  // and, with the IMU-contact capability, their IMU samples in the segment frame (eqs 3-5).
+  for (std::size_t c = 0; c < candidates.size(); ++c) {
+    const int ins = segments[candidates[c]].insole;
+    loads[c] = ins >= 0 ? frame.insoles[static_cast<std::size_t>(ins)].force : kMissing;
+  }
+  root_free = false;
+  root_cop.cop = Vec3(kMissing, kMissing, kMissing);
+  if (contacts == nullptr) {
+    *d = policy->update(frame.t, loads);
+    return;
+  }
+  for (std::size_t c = 0; c < candidates.size(); ++c) {
+    const SegmentRuntime& rt = segments[candidates[c]];
+    const ImuSample& imu = frame.imus[static_cast<std::size_t>(rt.imu)];
+    motion[c].gyr = rotate(rt.q_si, imu.gyr);
+    motion[c].acc = rotate(rt.q_si, imu.acc);
+  }
+  const ContactDecision cd = contacts->update_contacts(frame.t, dt, loads, motion);
+  *d = cd.root;
+  root_free = cd.free_base;
+  if (all_finite(cd.contact)) root_cop.cop = cd.contact;
+  for (std::size_t c = 0; c < candidates.size(); ++c) out.contacts[c] = contacts->contact(c);
 }
 
 void Chain::Impl::build_joints() {
@@ -501,10 +548,12 @@ void Chain::Impl::step_segment(const WalkStep& w, const Frame& frame, double dt)
   }
   out.mag_used[s] = all_finite(in.mag) ? 1 : 0;
   if (w.parent < 0) {
-    if (w.entry.is_contact()) {
+    if (w.entry.is_contact() && !root_free) {
       in.a1_earth = Vec3::Zero();  // eq 27: the contact point does not accelerate
       in.a1_known = true;
-      in.r1 = rt.model->lever_arms(PointId::contact(), PointId::none(), insole).r1;  // eq 28
+      // eq 28, at the policy's contact point where it places one (IMU contacts)
+      const InsoleSample* at = all_finite(root_cop.cop) ? &root_cop : insole;
+      in.r1 = rt.model->lever_arms(PointId::contact(), PointId::none(), at).r1;
     } else {
       in.a1_earth = Vec3::Zero();  // free base: unknown entry acceleration
       in.a1_known = false;
@@ -548,7 +597,8 @@ Chain::Chain(const Topology& topology, const RecordingLayout& layout, PluginLoad
   m.topology = topology;
   m.recording_name = recording_name;
   check_topology(m.topology);
-  check_layout(m.topology, layout, recording_name);
+  m.build_policy(loader);
+  check_layout(m.topology, layout, recording_name, m.contacts != nullptr);
   m.build_plugins(loader, layout);
   m.build_joints();
   m.build_walks();
@@ -585,6 +635,25 @@ bool Chain::has_constraints() const {
 std::vector<std::string> Chain::fallback_notes() const {
   const Impl& m = *impl_;
   std::vector<std::string> notes;
+  if (m.contacts != nullptr) {
+    std::string by_load, by_imu;
+    for (std::size_t c = 0; c < m.candidates.size(); ++c) {
+      const std::string& name = m.topology.segments[m.candidates[c]].name;
+      std::string& list = m.contacts->contact(c).from_imu ? by_imu : by_load;
+      list += (list.empty() ? "" : ", ") + name;
+    }
+    std::string line = "switching policy " + m.topology.switching.policy + " in " +
+                       m.recording_name + ": contacts ";
+    if (!by_load.empty()) line += "from the insoles of " + by_load;
+    if (!by_load.empty() && !by_imu.empty()) line += ", ";
+    if (!by_imu.empty()) {
+      line += "from the foot IMUs of " + by_imu +
+              " (stance by zero velocity and the rocker phases, gait events from the same "
+              "detector)";
+    }
+    notes.push_back(line);
+    return notes;
+  }
   if (m.candidates.size() < 2 || !m.policy->follows_load()) return notes;
   std::string names;
   for (std::size_t c : m.candidates) {
@@ -598,6 +667,13 @@ std::vector<std::string> Chain::fallback_notes() const {
                   "insoles, root the chain at one segment (root: true on it alone, e.g. the "
                   "pelvis as a free base, with switching policy fixed)");
   return notes;
+}
+std::vector<std::size_t> Chain::imu_contact_candidates() const {
+  std::vector<std::size_t> out;
+  if (impl_->contacts == nullptr) return out;
+  for (std::size_t c = 0; c < impl_->candidates.size(); ++c)
+    if (impl_->contacts->contact(c).from_imu) out.push_back(c);
+  return out;
 }
 std::size_t Chain::root_candidate_count() const {
   return impl_->candidates.size();
@@ -844,12 +920,8 @@ const ChainOutput& Chain::step(const Frame& frame) {
     os << "time does not increase: t = " << frame.t << " s after t = " << m.t_previous << " s";
     throw DataError(os.str());
   }
-  // The switching policy names the root from the candidates' loads (NaN: no insole / missing).
-  for (std::size_t c = 0; c < m.candidates.size(); ++c) {
-    const int ins = m.segments[m.candidates[c]].insole;
-    m.loads[c] = ins >= 0 ? frame.insoles[static_cast<std::size_t>(ins)].force : kMissing;
-  }
-  const RootDecision d = m.policy->update(frame.t, m.loads);
+  RootDecision d;
+  m.decide_root(frame, dt, &d);
   if (d.root < 0 || static_cast<std::size_t>(d.root) >= m.candidates.size()) m.bad_root(d, frame.t);
   const auto c = static_cast<std::size_t>(d.root);
   for (const WalkStep& w : m.walks[c]) m.step_segment(w, frame, dt);

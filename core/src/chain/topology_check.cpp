@@ -89,8 +89,8 @@ void check_topology(const Topology& t) {
   }
 }
 
-void check_layout(const Topology& t, const RecordingLayout& layout,
-                  std::string_view recording_name) {
+void check_layout(const Topology& t, const RecordingLayout& layout, std::string_view recording_name,
+                  bool insoles_optional) {
   auto list = [](const std::vector<std::string>& v) {
     std::string s;
     for (const auto& x : v) s += (s.empty() ? "" : ", ") + x;
@@ -103,14 +103,15 @@ void check_layout(const Topology& t, const RecordingLayout& layout,
                       "' is not in " + std::string(recording_name) +
                       " (IMU sources there: " + list(imus) + ")");
     }
-    if (!s.insole.empty()) {
+    if (!s.insole.empty() && !insoles_optional) {
       const auto& ins = layout.insole_sources;
       if (std::find(ins.begin(), ins.end(), s.insole) == ins.end()) {
         throw DataError("segment '" + s.name + "'" + where_of(s.where) + ": insole source '" +
                         s.insole + "' is not in " + std::string(recording_name) +
                         " (insole sources there: " + list(ins) +
                         "); for a recording without this insole give the segment `insole: \"\"` "
-                        "in the recording description (docs/chains.md, \"Without insoles\")");
+                        "in the recording description, or use switching policy imu_stance "
+                        "(contacts from the foot IMUs; docs/chains.md, \"Without insoles\")");
       }
     }
   }

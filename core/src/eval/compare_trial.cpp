@@ -132,7 +132,7 @@ class FirstPass {
         ref_cols_(3 * J_ + 4 * K_),
         alignment_skip_s_(options.alignment_skip_s),
         spill_(2 + 6 * J_ + 8 * K_),
-        detector_(events::feet_of(run.topology, run.driver->layout()),
+        detector_(events::feet_of(*run.chain, run.driver->layout()),
                   events::thresholds_of(run.topology)),
         plausibility_(*run.chain),
         input_(run.topology, run.driver->layout(), std::move(recording)),
@@ -203,6 +203,7 @@ void FirstPass::on_frame(const Frame& f) {
 
 void FirstPass::on_output(const ChainOutput& out) {
   plausibility_.write(out);
+  detector_.write(out);  // gait events of feet whose contacts come from their IMUs
   for (std::size_t j = 0; j < out.constraints.size(); ++j) {
     const JointConstraintDiagnostics& c = out.constraints[j];
     if (!c.active) continue;

@@ -7,8 +7,7 @@ namespace kinfuse::core::eval {
 
 RunChecks::RunChecks(const Chain& chain, SensorDriver& driver, OutputSink& outputs,
                      std::string recording)
-    : detector_(events::feet_of(chain.topology(), driver.layout()),
-                events::thresholds_of(chain.topology())),
+    : detector_(events::feet_of(chain, driver.layout()), events::thresholds_of(chain.topology())),
       tap_(driver,
            [this](const Frame& f) {
              detector_.add(f);
@@ -18,6 +17,7 @@ RunChecks::RunChecks(const Chain& chain, SensorDriver& driver, OutputSink& outpu
       plausibility_(chain) {
   sinks_.add(outputs);
   sinks_.add(plausibility_);
+  sinks_.add(detector_);  // gait events of feet whose contacts come from their IMUs
 }
 
 RunChecks::RunChecks(const Chain& chain, SensorDriver& driver, EstimateOutputs& outputs,

@@ -65,11 +65,45 @@ std::vector<FootSource> feet_of(const Topology& topology, const RecordingLayout&
   return feet;
 }
 
+std::vector<FootSource> feet_of(const Chain& chain, const RecordingLayout& layout) {
+  std::vector<FootSource> feet = feet_of(chain.topology(), layout);
+  for (std::size_t c : chain.imu_contact_candidates()) {
+    FootSource f;
+    f.segment = chain.segment_name(chain.root_candidate(c));
+    f.side = side_of_name(f.segment);
+    f.candidate = static_cast<int>(c);
+    feet.push_back(f);
+  }
+  return feet;
+}
+
 GaitEventDetector::GaitEventDetector(std::vector<FootSource> feet, EventThresholds thresholds)
     : feet_(std::move(feet)), th_(thresholds) {
   estimate_weight_ = !(th_.body_weight_n > 0.0) || !std::isfinite(th_.body_weight_n);
   weight_ = estimate_weight_ ? kMissing : th_.body_weight_n;
   loaded_.assign(feet_.size(), 0);
+  last_hs_.assign(feet_.size(), kMissing);
+  last_to_.assign(feet_.size(), kMissing);
+}
+
+void GaitEventDetector::write(const ChainOutput& output) {
+  for (std::size_t i = 0; i < feet_.size(); ++i) {
+    const int c = feet_[i].candidate;
+    if (c < 0 || static_cast<std::size_t>(c) >= output.contacts.size()) continue;
+    const CandidateContact& k = output.contacts[static_cast<std::size_t>(c)];
+    loaded_[i] = k.in_contact ? 1 : 0;
+    for (int e = 0; e < 2; ++e) {
+      const double t = e == 0 ? k.heel_strike_t : k.toe_off_t;
+      double& last = e == 0 ? last_hs_[i] : last_to_[i];
+      if (!std::isfinite(t) || t == last) continue;
+      last = t;
+      const GaitEvent ev{t, i, e == 0 ? GaitEventKind::kHeelStrike : GaitEventKind::kToeOff};
+      const auto at =
+          std::upper_bound(events_.begin(), events_.end(), ev,
+                           [](const GaitEvent& a, const GaitEvent& b) { return a.t < b.t; });
+      events_.insert(at, ev);
+    }
+  }
 }
 
 void GaitEventDetector::add(const Frame& frame) {
@@ -78,6 +112,7 @@ void GaitEventDetector::add(const Frame& frame) {
   double total = 0.0;
   bool any = false;
   for (const FootSource& f : feet_) {
+    if (f.candidate >= 0) continue;
     const double force = frame.insoles[static_cast<std::size_t>(f.insole_index)].force;
     if (std::isfinite(force)) {
       total += force;
@@ -87,6 +122,7 @@ void GaitEventDetector::add(const Frame& frame) {
   if (estimate_weight_ && any && !(total <= weight_)) weight_ = total;
   const double on = th_.stance_on * weight_, off = th_.stance_off * weight_;
   for (std::size_t i = 0; i < feet_.size(); ++i) {
+    if (feet_[i].candidate >= 0) continue;  // IMU contacts: write()
     const double force = frame.insoles[static_cast<std::size_t>(feet_[i].insole_index)].force;
     char now = 0;
     if (std::isfinite(force)) now = loaded_[i] ? (force < off ? 0 : 1) : (force > on ? 1 : 0);

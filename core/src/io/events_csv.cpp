@@ -12,7 +12,8 @@ void put_events_csv(std::FILE* f, const std::vector<FootSource>& feet,
   std::fputs("t_s,foot,insole,side,event\n", f);
   for (const GaitEvent& e : events) {
     const FootSource& foot = feet[e.foot];
-    std::fprintf(f, "%.6f,%s,%s,%s,%s\n", e.t, foot.segment.c_str(), foot.insole.c_str(),
+    std::fprintf(f, "%.6f,%s,%s,%s,%s\n", e.t, foot.segment.c_str(),
+                 foot.insole.empty() ? "imu" : foot.insole.c_str(),
                  foot.side > 0 ? "right" : (foot.side < 0 ? "left" : "unknown"), to_string(e.kind));
   }
 }

@@ -3,6 +3,7 @@
 #include "kinfuse_switching/policies.hpp"
 
 using kinfuse::switching::FixedPolicy;
+using kinfuse::switching::ImuStancePolicy;
 using kinfuse::switching::MaxLoadPolicy;
 using kinfuse::switching::ToeOffPolicy;
 
@@ -12,4 +13,7 @@ KINFUSE_PLUGIN_LIBRARY(
                          "leg's toe-off"),
     KINFUSE_PLUGIN_CLASS(MaxLoadPolicy, "max_load", kSwitchingPolicy, "1.0.0",
                          "The more loaded foot is the root, with hysteresis"),
-    KINFUSE_PLUGIN_CLASS(FixedPolicy, "fixed", kSwitchingPolicy, "1.0.0", "One fixed root segment"))
+    KINFUSE_PLUGIN_CLASS(FixedPolicy, "fixed", kSwitchingPolicy, "1.0.0", "One fixed root segment"),
+    KINFUSE_PLUGIN_CLASS(ImuStancePolicy, "imu_stance", kSwitchingPolicy, "1.0.0",
+                         "toe_off on contacts from the insoles where recorded, else from the "
+                         "foot IMUs (zero-velocity and rocker phases); free base in flight"))

@@ -1,7 +1,10 @@
 // Conformance checks of the SwitchingPolicy kind (switching_policy.hpp), on synthetic two-foot
 // loading patterns: walking (single and double support), running (flight phases), standing, and
 // a sensor dropout. Loads switch sharply between 0 and at least 40 % of body weight, so any
-// sensible load threshold agrees on which foot is loaded.
+// sensible load threshold agrees on which foot is loaded. A policy with the ImuContactPolicy
+// capability is also run without loads on analytic foot IMU signals of walking and running
+// (foot_signal below), whose contacts any zero-velocity and rocker detector finds.
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <memory>
@@ -210,6 +213,204 @@ void check_errors(const Subject<SwitchingPolicy>& s) {
   internal::check_factory_errors(s);
 }
 
+// ---------------------------------------------------------------------------------------------
+// The ImuContactPolicy capability.
+
+/// One foot's stride pattern: stride and stance time, first heel strike, s.
+struct Stride {
+  double stride, stance, offset;
+};
+
+/// Analytic foot IMU signals (segment frame, +omega_Z lifts the toes) of a stride pattern, and
+/// whether the foot is on the ground. From heel strike (u = 0): a heel rocker of R s (omega_Z
+/// down to -3 rad/s), the foot at rest, a push-off of P s (omega_Z down to -5 rad/s, the
+/// specific force peaking at toe-off u = stance), the forward swing (omega_Z up to +5 rad/s,
+/// the specific force off gravity).
+CandidateMotion foot_signal(const Stride& p, double t, bool* on_ground) {
+  CandidateMotion m;
+  m.gyr = Vec3::Zero();
+  m.acc = Vec3(0.0, kGravity, 0.0);
+  double u = std::fmod(t - p.offset, p.stride);
+  if (u < 0.0) u += p.stride;
+  const double S = p.stance, R = std::min(0.1, S / 3.0), P = std::min(0.3, S / 2.0);
+  const double push = S - 0.8 * P, swing = S + 0.2 * P;
+  *on_ground = u < S;
+  if (u < R) {
+    const double x = std::sin(M_PI * u / R);
+    m.gyr.z() = -3.0 * x;
+    m.acc += Vec3(-2.0, 4.0, 0.0) * x;
+  } else if (u >= push && u < swing) {
+    m.gyr.z() = -5.0 * std::sin(M_PI * (u - push) / P);
+    const double d = (u - S) / 0.02;
+    m.acc += Vec3(1.0, 1.0 + 8.0 * std::exp(-d * d), 0.0);
+  } else if (u >= swing) {
+    const double len = p.stride - swing - 0.05;
+    m.gyr.z() = u < swing + len ? 5.0 * std::sin(M_PI * (u - swing) / len) : 0.0;
+    m.acc += Vec3(4.0, 3.0, 1.0);
+  }
+  return m;
+}
+
+struct ImuRun {
+  std::vector<double> t;
+  std::vector<ContactDecision> d;
+  std::vector<std::array<bool, kFeet>> ground;
+  std::array<int, kFeet> heel_strikes{}, toe_offs{};
+};
+
+/// A fresh policy without load sensors over `seconds` of two feet; false if it lacks the
+/// capability.
+bool run_imu(const Subject<SwitchingPolicy>& s, const Stride& right, const Stride& left,
+             double seconds, ImuRun* run) {
+  auto p = s.factory(internal::check_params(s.manifest, s.parameters, s.base_params));
+  ImuContactPolicy* c = imu_contacts(*p);
+  if (c == nullptr) return false;
+  p->configure({"r_foot", "l_foot"}, kWeight);
+  const std::array<std::uint8_t, kFeet> no_load{0, 0}, imu{1, 1};
+  c->configure_sources(no_load, imu);
+  const std::array<double, kFeet> loads{kMissing, kMissing};
+  std::array<double, kFeet> hs{kMissing, kMissing}, to{kMissing, kMissing};
+  for (double t = 0.0; t < seconds; t += 1.0 / kRate) {
+    std::array<bool, kFeet> g{};
+    const std::array<CandidateMotion, kFeet> m{foot_signal(right, t, &g[0]),
+                                               foot_signal(left, t, &g[1])};
+    const ContactDecision d = c->update_contacts(t, 1.0 / kRate, loads, m);
+    if (d.root.root < 0 || d.root.root >= kFeet) {
+      ADD_FAILURE() << "at t = " << t << " s update_contacts() returned root " << d.root.root;
+      return true;
+    }
+    for (std::size_t i = 0; i < kFeet; ++i) {
+      const CandidateContact k = c->contact(i);
+      if (std::isfinite(k.heel_strike_t) && k.heel_strike_t != hs[i] && k.heel_strike_t > 2.0) {
+        hs[i] = k.heel_strike_t;
+        ++run->heel_strikes[i];
+      }
+      if (std::isfinite(k.toe_off_t) && k.toe_off_t != to[i] && k.toe_off_t > 2.0) {
+        to[i] = k.toe_off_t;
+        ++run->toe_offs[i];
+      }
+    }
+    run->t.push_back(t);
+    run->d.push_back(d);
+    run->ground.push_back(g);
+  }
+  return true;
+}
+
+/// Seconds since the last change of either foot's ground contact at sample i (detector latency).
+double since_change(const ImuRun& r, std::size_t i) {
+  std::size_t k = i;
+  while (k > 0 && r.ground[k - 1] == r.ground[i]) --k;
+  return r.t[i] - r.t[k];
+}
+
+void check_imu_stance(const Subject<SwitchingPolicy>& s) {
+  ImuRun r;
+  // Walking: stride 1.2 s, stance 60 %, the feet half a stride apart; events after 2 s count
+  // (8 or 9 of each kind per foot).
+  if (!run_imu(s, {1.2, 0.72, 0.5}, {1.2, 0.72, 1.1}, 12.5, &r)) return;
+  for (std::size_t f = 0; f < kFeet; ++f) {
+    if (r.heel_strikes[f] < 8 || r.heel_strikes[f] > 10 || r.toe_offs[f] < 8 ||
+        r.toe_offs[f] > 10) {
+      ADD_FAILURE() << "walking without loads: candidate " << f << " had " << r.heel_strikes[f]
+                    << " heel strikes and " << r.toe_offs[f]
+                    << " toe-offs after 2 s (expected 8 or 9 each)";
+      return;
+    }
+  }
+  for (std::size_t i = 0; i < r.t.size(); ++i) {
+    const ContactDecision& d = r.d[i];
+    if (since_change(r, i) < 0.15) continue;
+    if (!r.ground[i][static_cast<std::size_t>(d.root.root)] || d.free_base || d.root.no_load) {
+      ADD_FAILURE() << "walking without loads: at t = " << r.t[i] << " s the root is candidate "
+                    << d.root.root << (d.free_base ? " as a free base" : "")
+                    << " although a foot is on the ground"
+                    << (r.ground[i][static_cast<std::size_t>(d.root.root)] ? ""
+                                                                           : " (not this one)");
+      return;
+    }
+    if (i > 0 && d.root.switched != (d.root.root != r.d[i - 1].root.root)) {
+      ADD_FAILURE() << "at t = " << r.t[i] << " s switched disagrees with the root change";
+      return;
+    }
+  }
+}
+
+void check_imu_flight(const Subject<SwitchingPolicy>& s) {
+  ImuRun r;
+  // Running: stride 0.8 s, stance 0.25 s, the feet half a stride apart: flights of 0.15 s.
+  if (!run_imu(s, {0.8, 0.25, 0.5}, {0.8, 0.25, 0.9}, 8.0, &r)) return;
+  int flights = 0;
+  for (std::size_t i = 0; i < r.t.size(); ++i) {
+    if (r.t[i] < 1.5) continue;
+    const bool air = !r.ground[i][0] && !r.ground[i][1];
+    const ContactDecision& d = r.d[i];
+    if (air && since_change(r, i) >= 0.05) {
+      ++flights;
+      if (!d.free_base || !d.root.no_load) {
+        ADD_FAILURE() << "running without loads: at t = " << r.t[i]
+                      << " s both feet are in the air but free_base = " << d.free_base
+                      << ", no_load = " << d.root.no_load;
+        return;
+      }
+    } else if (!air && since_change(r, i) >= 0.12 &&
+               (d.free_base || !r.ground[i][static_cast<std::size_t>(d.root.root)])) {
+      ADD_FAILURE() << "running without loads: at t = " << r.t[i]
+                    << " s a foot is on the ground but the root is candidate " << d.root.root
+                    << (d.free_base ? " as a free base" : " in the air");
+      return;
+    }
+  }
+  EXPECT_GT(flights, 50) << "the running pattern has no judged flight phase";
+}
+
+void check_imu_defers_to_loads(const Subject<SwitchingPolicy>& s) {
+  auto p = s.factory(internal::check_params(s.manifest, s.parameters, s.base_params));
+  auto q = s.factory(internal::check_params(s.manifest, s.parameters, s.base_params));
+  ImuContactPolicy* c = imu_contacts(*p);
+  if (c == nullptr) return;
+  p->configure({"r_foot", "l_foot"}, kWeight);
+  q->configure({"r_foot", "l_foot"}, kWeight);
+  const std::array<std::uint8_t, kFeet> load{1, 1}, imu{1, 1};
+  c->configure_sources(load, imu);
+  const std::array<CandidateMotion, kFeet> still{};
+  for (const LoadStep& st : make_pattern(false)) {
+    const ContactDecision d = c->update_contacts(st.t, 1.0 / kRate, st.loads, still);
+    const RootDecision e = q->update(st.t, std::span<const double>(st.loads));
+    if (d.root.root != e.root || d.root.switched != e.switched || d.root.no_load != e.no_load) {
+      ADD_FAILURE() << "with a load on every candidate, at t = " << st.t
+                    << " s update_contacts() gives root " << d.root.root << " (switched "
+                    << d.root.switched << ", no_load " << d.root.no_load << ") but update() "
+                    << e.root << " (" << e.switched << ", " << e.no_load << ")";
+      return;
+    }
+  }
+}
+
+void check_imu_no_allocation(const Subject<SwitchingPolicy>& s) {
+  if (!internal::allocation_counting_ready()) return;
+  auto p = s.factory(internal::check_params(s.manifest, s.parameters, s.base_params));
+  ImuContactPolicy* c = imu_contacts(*p);
+  if (c == nullptr) return;
+  p->configure({"r_foot", "l_foot"}, kWeight);
+  const std::array<std::uint8_t, kFeet> no_load{0, 0}, imu{1, 1};
+  c->configure_sources(no_load, imu);
+  const std::array<double, kFeet> loads{kMissing, kMissing};
+  const Stride right{1.2, 0.72, 0.5}, left{1.2, 0.72, 1.1};
+  std::vector<std::array<CandidateMotion, kFeet>> m;
+  for (double t = 0.0; t < 5.0; t += 1.0 / kRate) {
+    bool g = false;
+    m.push_back({foot_signal(right, t, &g), foot_signal(left, t, &g)});
+  }
+  const std::uint64_t before = internal::allocations_now();
+  int sum = 0;
+  for (std::size_t i = 0; i < m.size(); ++i)
+    sum += c->update_contacts(static_cast<double>(i) / kRate, 1.0 / kRate, loads, m[i]).root.root;
+  const std::uint64_t count = internal::allocations_now() - before;
+  EXPECT_EQ(count, 0u) << count << " heap allocations in " << m.size()
+                       << " calls of update_contacts() (none allowed; root sum " << sum << ")";
+}
+
 }  // namespace
 
 void register_checks(const Subject<SwitchingPolicy>& subject) {
@@ -229,6 +430,10 @@ void register_checks(const Subject<SwitchingPolicy>& subject) {
   add("holds_choice_during_single_support", check_holds);
   add("flags_no_load_periods", check_no_load);
   add("no_heap_allocation_in_update", check_no_allocation);
+  add("imu_contacts_follow_stance", check_imu_stance);
+  add("imu_flight_is_free_base", check_imu_flight);
+  add("imu_contacts_defer_to_loads", check_imu_defers_to_loads);
+  add("no_heap_allocation_in_update_contacts", check_imu_no_allocation);
 }
 
 }  // namespace kinfuse::conformance

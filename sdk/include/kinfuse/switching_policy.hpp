@@ -20,11 +20,30 @@
 // - no_load is set whenever no candidate with a load sensor is loaded [flags_no_load_periods];
 // - update() never allocates [no_heap_allocation_in_update];
 // - parameter and configure() errors are kinfuse errors [errors_are_sdk_errors_with_messages].
+//
+// The optional capability ImuContactPolicy (SDK 2.2, below): a policy that also sees each
+// candidate's IMU sample and may place the root's contact point and run it as a free base. The
+// engine finds it with imu_contacts() (a dynamic_cast, once when the chain is built) and then
+// calls update_contacts() instead of update(); policies built against SDK 2.0 or 2.1 load
+// unchanged and are called as before. Its invariants, checked on analytic stance and swing
+// patterns of the foot's angular rate and specific force (suite `switching_policy/<name>`;
+// policies without the capability skip them):
+// - with IMU samples only, a foot is in contact from its heel strike to its toe-off, each found
+//   once per stride, and the root is a foot in contact whenever one is
+//   [imu_contacts_follow_stance];
+// - with no foot in contact (a flight phase) the decision is free_base with no_load, and the
+//   root is a foot again at the next heel strike [imu_flight_is_free_base];
+// - with loads on every candidate the decisions equal update()'s [imu_contacts_defer_to_loads];
+// - update_contacts() never allocates [no_heap_allocation_in_update_contacts].
 #pragma once
 
+#include <cstddef>
+#include <cstdint>
 #include <span>
 #include <string>
 #include <vector>
+
+#include "kinfuse/types.hpp"
 
 #include "kinfuse/plugin.hpp"
 
@@ -63,5 +82,58 @@ class KINFUSE_SDK_EXPORT SwitchingPolicy : public Plugin {
   /// then checks that its root never changes instead of checking that it follows the loaded foot.
   virtual bool follows_load() const { return true; }
 };
+
+/// One root candidate's IMU sample of one step, rotated into its segment frame (eqs 3-5); NaN
+/// where the sample is missing.
+struct CandidateMotion {
+  Vec3 gyr{kMissing, kMissing, kMissing};  ///< S_omega, rad/s
+  Vec3 acc{kMissing, kMissing, kMissing};  ///< S_a, specific force, m/s^2 (+9.81 up at rest, eq 6)
+};
+
+/// What ImuContactPolicy::update_contacts() decides for one step.
+struct ContactDecision {
+  RootDecision root;  ///< as update(); no_load: no candidate in contact (by load or by IMU)
+  /// True when no candidate is in contact: the root's filter then runs as a free base (its entry
+  /// acceleration unknown, a1_known = false) instead of assuming eq 27 at a foot in the air.
+  bool free_base = false;
+  /// The root's contact point on the sole, segment frame, m, in the convention of
+  /// InsoleSample::cop (relative to the segment model's origin, e.g. the ankle centre of a foot):
+  /// the engine hands it to the model as the centre of pressure of eq 28. NaN: the model's own
+  /// (the insole's centre of pressure, else its default).
+  Vec3 contact{kMissing, kMissing, kMissing};
+};
+
+/// One candidate's contact state after the last update_contacts(), with its latest gait events.
+struct CandidateContact {
+  bool in_contact = false;          ///< on the ground, heel strike to toe-off
+  bool from_imu = false;            ///< decided from the IMU (false: from the load sensor)
+  double heel_strike_t = kMissing;  ///< time of the latest heel strike, s (NaN: none yet); may
+                                    ///< lie before the step that reports it (found afterwards)
+  double toe_off_t = kMissing;      ///< time of the latest toe-off, s (NaN: none yet), likewise
+};
+
+/// The optional capability of a SwitchingPolicy that takes the candidates' IMU samples (SDK 2.2).
+/// A policy takes part by deriving from ImuContactPolicy besides SwitchingPolicy.
+class KINFUSE_SDK_EXPORT ImuContactPolicy {
+ public:
+  virtual ~ImuContactPolicy();
+
+  /// Once, after configure(): has_load[i] != 0 when candidate i has a load sensor (insole) in
+  /// this recording, has_imu[i] != 0 when it has an IMU. Throws ParameterError when the policy
+  /// cannot work with what the recording has (naming the missing source).
+  virtual void configure_sources(std::span<const std::uint8_t> has_load,
+                                 std::span<const std::uint8_t> has_imu) = 0;
+
+  /// One time step, called instead of update(): loads as for update() (N, NaN = none), motion[i]
+  /// candidate i's IMU sample, dt the time since the previous step, s. No allocation.
+  virtual ContactDecision update_contacts(double t, double dt, std::span<const double> loads,
+                                          std::span<const CandidateMotion> motion) = 0;
+
+  /// Candidate i's contact state after the last update_contacts() (0 <= i < candidates).
+  virtual CandidateContact contact(std::size_t i) const = 0;
+};
+
+/// The IMU-contact capability of `policy`, or nullptr if it has none (dynamic_cast; call once).
+KINFUSE_SDK_EXPORT ImuContactPolicy* imu_contacts(SwitchingPolicy& policy);
 
 }  // namespace kinfuse

@@ -23,6 +23,7 @@
 
 #include "kinfuse/params.hpp"
 #include "kinfuse/switching_policy.hpp"
+#include "kinfuse_switching/foot_contact.hpp"
 
 namespace kinfuse::switching {
 
@@ -142,6 +143,51 @@ class FixedPolicy final : public SwitchingPolicy {
   LoadMonitor monitor_;
   std::string root_name_;
   int root_ = -1;
+};
+
+/// `imu_stance`: the paper's rule (toe_off) on contacts that come from the insoles where the
+/// recording has them and from the foot IMUs where it does not (FootContactDetector): the root
+/// is a foot in contact; it moves to another foot in contact when the root leaves the ground (its
+/// toe-off). With every candidate's insole in the recording (and `insoles: use`) the decisions
+/// are exactly toe_off's, and the contact point is the insole's centre of pressure. A candidate
+/// without insole data is in contact by its IMU, and as root its contact point rolls from
+/// `heel_point` to `ball_point` (foot_contact.hpp). With no candidate in contact (a flight phase
+/// of running or jumping) the root is kept as a free base (a1 unknown) with no_load set; the
+/// first candidate in contact afterwards becomes the root. Without IMU samples (update() alone)
+/// it is toe_off.
+class ImuStancePolicy final : public SwitchingPolicy, public ImuContactPolicy {
+ public:
+  explicit ImuStancePolicy(const Params& params);
+  /// Parameters: toe_off's (`stance_on`, `stance_off`, `initial_root`), `insoles` (use |
+  /// ignore: contacts from the IMUs even where an insole is recorded), and the detector's
+  /// (foot_contact_parameters()).
+  static std::vector<ParamSpec> parameters();
+
+  void configure(const std::vector<std::string>& candidates, double body_weight_n) override;
+  /// toe_off's rule on the loads. No allocation.
+  RootDecision update(double t, std::span<const double> loads) override;
+
+  /// Throws ParameterError naming the candidate when one has neither insole data nor an IMU.
+  void configure_sources(std::span<const std::uint8_t> has_load,
+                         std::span<const std::uint8_t> has_imu) override;
+  /// The rule above on the loads and the IMU samples. No allocation.
+  ContactDecision update_contacts(double t, double dt, std::span<const double> loads,
+                                  std::span<const CandidateMotion> motion) override;
+  CandidateContact contact(std::size_t i) const override;
+
+ private:
+  ToeOffPolicy toe_off_;
+  LoadMonitor monitor_;
+  FootContactSettings settings_;
+  bool ignore_insoles_ = false;
+  std::vector<std::string> candidates_;
+  std::string initial_root_;
+  std::vector<std::uint8_t> by_load_;  // per candidate: contact from its load (else its IMU)
+  std::vector<FootContactDetector> detectors_;
+  std::vector<std::uint8_t> in_contact_;
+  bool all_by_load_ = true;
+  int root_ = 0;
+  bool started_ = false;
 };
 
 }  // namespace kinfuse::switching
