@@ -22,6 +22,7 @@
 #include "kinfuse/errors.hpp"
 #include "kinfuse/kinematics.hpp"
 #include "kinfuse/smoothing.hpp"
+#include "kinfuse_core/start_up.hpp"
 #include "sample_store.hpp"
 
 namespace kinfuse::core {
@@ -243,31 +244,13 @@ RunSummary run_fixed_lag(Chain& forward, const ChainFactory& make_chain, SensorD
   const auto wall_start = Clock::now();
   RunSummary summary;
   const RecordingLayout& layout = driver.layout();
-  const double still_seconds = forward.topology().startup.still_seconds;
 
-  // Start-up as run_recording(): the still frames buffered and averaged.
-  Frame frame;
-  frame.resize_for(layout);
-  std::vector<Frame> still_frames;
-  StillAccumulator still = forward.make_still_accumulator();
-  bool more = driver.read(frame);
-  if (!more) throw DataError("the recording has no samples");
-  const double t_first = frame.t;
-  while (more) {
-    if (!still_frames.empty() && !(frame.t > still_frames.back().t)) {
-      throw DataError("time does not increase in the still period: t = " + std::to_string(frame.t) +
-                      " s after " + std::to_string(still_frames.back().t) + " s");
-    }
-    if (!still_frames.empty() && frame.t - t_first >= still_seconds) break;
-    still.add(frame);
-    still_frames.push_back(frame);
-    more = driver.read(frame);
-  }
-  summary.still_frames = still_frames.size();
-  double dt0 = still.mean_dt();
-  if (!(dt0 > 0.0)) dt0 = more ? frame.t - t_first : 0.01;
-  if (!(dt0 > 0.0)) dt0 = 0.01;
-  forward.initialise(still.result(), t_first - dt0);
+  StartUp start = start_up(forward, driver);
+  summary.still_frames = start.still_frames.size();
+  const double t_first = start.t_first, dt0 = start.dt0;
+  Frame& frame = start.next;
+  bool more = start.more;
+  std::vector<Frame>& still_frames = start.still_frames;
 
   bool any = false;
   const std::vector<Smoothable*> caps = smoothables_noted(forward, notes, &any);
