@@ -1,6 +1,6 @@
 # The paper's 7-segment lower body (Slajpah et al. 2014, section 2.4) as shipped: hinge knees
-# and ankles, spherical hips, every magnetometer used only while its field agrees with the
-# HAT's at start-up, one common start-up heading, and model_ekf's robust handling.
+# and ankles, spherical hips, the magnetometers of feet and shanks used only while their field
+# agrees with the trusted ones, one common start-up heading, and model_ekf's robust handling.
 # Segments, IMUs, lever arms, joints and root switching: configs/include/lower_body_7.yaml.
 kinfuse_topology: 1          # schema version (required, 1)
 name: lower_body_7           # free text, shown in outputs
@@ -13,16 +13,17 @@ startup:
   heading: common            # per_segment: eq 13 on each segment (paper) | common: one heading
                              # for all (see docs/configuration.md) (default per_segment); common
                              # here so the bent field at the feet never sets a start-up heading
-# Magnetometers (docs/joint_constraints.md): every segment uses its magnetometer only while its
-# field agrees with the one the HAT saw at start-up (`magnetometer: auto`: heading, dip and norm
-# of the field rotated to Earth with the segment's prior orientation, section 3, and a heading
-# change that agrees with the segment's gyroscope; the HAT, farthest from the floor, is the
-# reference). A floor bends the field at the feet and shanks, steel in walls and floors turns
-# it at every height; while a field is withheld the segment's heading comes from the
-# gyroscopes, the joint accelerations handed on (eqs 8-11) and the hinge constraints of knees
-# and ankles. A segment whose orientation has become too uncertain for these tests (a sensor
-# that stopped and came back) re-acquires its field. `use` fuses a field always (the HAT and
-# thighs before), `off` never (e.g. --set r_foot.magnetometer=off). `--set
+# Magnetometers (docs/joint_constraints.md): the feet and shanks, within half a metre of the floor,
+# use their magnetometers only while the field agrees with the one the HAT and the thighs saw at
+# start-up (`magnetometer: auto`: heading, dip and norm of the field rotated to Earth with the
+# segment's prior orientation, section 3, and a heading change that agrees with the segment's
+# gyroscope); while withheld their headings come from the gyroscopes, the joint accelerations
+# handed on (eqs 8-11) and the hinge constraints of knees and ankles. A segment whose
+# orientation has become too uncertain for these tests (a sensor that stopped and came back)
+# re-acquires its field. The HAT and the thighs keep theirs (`use`: the trusted reference). In
+# a building whose steel turns the field at hip height too, `--set '*.magnetometer=auto'` puts
+# every segment under the tests (the HAT the reference): better there, worse in a lab's field
+# (docs/design/magnetometer-auto.md). `off` withholds a field always. `--set
 # '*.magnetometer=use' --set 'joints.*.constraint=none' --set startup.heading=per_segment`
 # gives the paper's chain (configs/lower_body_7_paper.yaml also has the paper's filters).
 # Magnetometer-free: configs/lower_body_7_magfree.yaml (this chain with every magnetometer off
@@ -59,11 +60,8 @@ segments:                    # over the body's segments, by name
                              # (use (default) | off | auto)
   - name: r_shank
     magnetometer: auto
-  - {name: r_thigh, magnetometer: auto}
   - name: hat
     filter_params: {acc_heading: 1}  # the paper's heading rows (see filter_defaults)
-    magnetometer: auto
-  - {name: l_thigh, magnetometer: auto}
   - name: l_shank
     magnetometer: auto
   - name: l_foot
