@@ -44,6 +44,7 @@ add_library(kinfuse_fuzz_parsers STATIC
   ${src}/sdk/src/params.cpp ${src}/sdk/src/smoothing.cpp
   ${src}/core/src/config/config.cpp ${src}/core/src/config/yaml_guard.cpp
   ${src}/core/src/chain/topology.cpp ${src}/core/src/chain/topology_fields.cpp
+  ${src}/core/src/offline/smoothing_options.cpp
   ${src}/core/src/chain/topology_description.cpp ${src}/core/src/chain/topology_override.cpp
   ${src}/core/src/chain/topology_check.cpp
   ${src}/core/src/loader/manifest.cpp ${src}/core/src/loader/library.cpp

@@ -27,29 +27,6 @@
 
 namespace kinfuse::core {
 
-bool parse_estimation_mode(std::string_view text, EstimationMode* mode) {
-  for (EstimationMode m :
-       {EstimationMode::kCausal, EstimationMode::kOffline, EstimationMode::kFixedLag}) {
-    if (text == to_string(m)) {
-      if (mode) *mode = m;
-      return true;
-    }
-  }
-  return false;
-}
-
-const char* to_string(EstimationMode mode) {
-  switch (mode) {
-    case EstimationMode::kCausal:
-      return "causal";
-    case EstimationMode::kOffline:
-      return "offline";
-    case EstimationMode::kFixedLag:
-      return "fixed_lag";
-  }
-  return "causal";
-}
-
 namespace {
 
 using Clock = std::chrono::steady_clock;
